@@ -70,7 +70,10 @@ def _pvl_load(path: Path) -> pvl.PVLModule:
 def parse_pds3(path: Path) -> dict[str, Any]:
     """PDS3 label (attached, or a detached .LBL)."""
     lab = _pvl_load(path)
-    image = lab.get("IMAGE", {}) or {}
+    compressed = lab.get("COMPRESSED_FILE", {}) or {}
+    uncompressed = lab.get("UNCOMPRESSED_FILE", {}) or {}
+    # a COMPRESSED_FILE product (HiRISE RDR JP2) describes its image inside UNCOMPRESSED_FILE
+    image = lab.get("IMAGE", {}) or uncompressed.get("IMAGE", {}) or {}
     proj = lab.get("IMAGE_MAP_PROJECTION", {}) or {}
     return {
         "format": "PDS3",
@@ -98,7 +101,26 @@ def parse_pds3(path: Path) -> dict[str, Any]:
         "line_prefix_bytes": _num(image.get("LINE_PREFIX_BYTES")) or 0.0,
         "line_suffix_bytes": _num(image.get("LINE_SUFFIX_BYTES")) or 0.0,
         "image_pointer": lab.get("^IMAGE"),
+        "core_null": _num(image.get("CORE_NULL")),
+        "compressed_file": _text(compressed.get("FILE_NAME")),
+        "compressed_encoding": _text(compressed.get("ENCODING_TYPE")),
+        "lon_direction": _lon_direction(_text(proj.get("POSITIVE_LONGITUDE_DIRECTION"))),
+        "center_lon_deg": _num(proj.get("CENTER_LONGITUDE")),
+        "lon_range_deg": _pair(proj.get("WESTERNMOST_LONGITUDE"), proj.get("EASTERNMOST_LONGITUDE")),
     }
+
+
+def _lon_direction(v: str | None) -> str | None:
+    """'east' or 'west' from PDS3 POSITIVE_LONGITUDE_DIRECTION or ISIS LongitudeDirection."""
+    if v is None:
+        return None
+    u = v.strip().upper()
+    return "west" if "WEST" in u else "east" if "EAST" in u else None
+
+
+def _pair(a: Any, b: Any) -> tuple[float, float] | None:
+    x, y = _num(a), _num(b)
+    return (x, y) if x is not None and y is not None else None
 
 
 def parse_isis3(path: Path) -> dict[str, Any]:
@@ -126,6 +148,10 @@ def parse_isis3(path: Path) -> dict[str, Any]:
         "base": _num(pixels.get("Base")) or 0.0,
         "multiplier": _num(pixels.get("Multiplier")) or 1.0,
         "groups": [str(k) for k, _ in cube.items()],
+        "lon_direction": _lon_direction(_text(mapping.get("LongitudeDirection"))),
+        "lon_domain": _text(mapping.get("LongitudeDomain")),
+        "center_lon_deg": _num(mapping.get("CenterLongitude")),
+        "lon_range_deg": _pair(mapping.get("MinimumLongitude"), mapping.get("MaximumLongitude")),
     }
 
 
@@ -168,17 +194,12 @@ PDS3_SAMPLE_TYPES = frozenset(
 ) | {"FLOAT", "CHARACTER"}
 
 
-def check_pds3_layout(meta: dict[str, Any], label_path: Path) -> None:
-    """Refuse PDS3 products whose label cannot describe the data file (GDAL would read
-    garbage or zeros silently): an unknown SAMPLE_TYPE, or an ^IMAGE pointer plus IMAGE
-    size that reaches past the end of the data file (truncated file or bad pointer)."""
-    stype = meta.get("sample_type")
-    if stype is not None and stype.upper() not in PDS3_SAMPLE_TYPES:
-        raise InputError(f"{label_path}: IMAGE SAMPLE_TYPE {stype!r} is not a PDS3 sample type")
+def pds3_image_location(meta: dict[str, Any], label_path: Path) -> tuple[Path, int] | None:
+    """The data file and byte offset of the IMAGE object from the ^IMAGE pointer
+    (attached: records or <BYTES> into the label file; detached: ("FILE", n) or "FILE")."""
     ptr = meta.get("image_pointer")
-    lines, samples, bits = meta.get("lines"), meta.get("line_samples"), meta.get("sample_bits")
-    if ptr is None or not (lines and samples and bits):
-        return
+    if ptr is None:
+        return None
     data_file, start = label_path, ptr
     if hasattr(ptr, "units"):  # a pvl Quantity (a namedtuple): attached, offset in those units
         pass
@@ -191,6 +212,25 @@ def check_pds3_layout(meta: dict[str, Any], label_path: Path) -> None:
     n = _num(start) or 1.0
     record = meta.get("record_bytes") or 0.0
     offset = (n - 1) if units == "BYTES" or not record else (n - 1) * record
+    return data_file, int(offset)
+
+
+def check_pds3_layout(meta: dict[str, Any], label_path: Path) -> None:
+    """Refuse PDS3 products whose label cannot describe the data file (GDAL would read
+    garbage or zeros silently): an unknown SAMPLE_TYPE, a missing data or COMPRESSED_FILE,
+    or an ^IMAGE pointer plus IMAGE size that reaches past the end of the data file
+    (truncated file or bad pointer)."""
+    stype = meta.get("sample_type")
+    if stype is not None and stype.upper() not in PDS3_SAMPLE_TYPES:
+        raise InputError(f"{label_path}: IMAGE SAMPLE_TYPE {stype!r} is not a PDS3 sample type")
+    packed = meta.get("compressed_file")
+    if packed and not label_path.with_name(packed).exists():
+        raise InputError(f"{label_path}: COMPRESSED_FILE names {packed}, which is missing")
+    loc = pds3_image_location(meta, label_path)
+    lines, samples, bits = meta.get("lines"), meta.get("line_samples"), meta.get("sample_bits")
+    if loc is None or not (lines and samples and bits):
+        return
+    data_file, offset = loc
     line_bytes = (
         meta["line_prefix_bytes"] + samples * bits / 8 * meta["bands_label"] + meta["line_suffix_bytes"]
     )

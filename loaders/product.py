@@ -20,9 +20,11 @@ from typing import Any
 import numpy as np
 import rasterio
 from hdabench.loaders import labels
-from hdabench.loaders.quirks import Physical, RasterFacts, apply_quirks
+from hdabench.loaders.quirks import Physical, RasterFacts, RawLayout, apply_quirks, raw_vrt
 from numpy.typing import NDArray
+from rasterio.crs import CRS
 from rasterio.errors import NotGeoreferencedWarning, RasterioIOError
+from rasterio.warp import transform
 from rasterio.windows import Window
 
 from hdabench.crs import BODIES, body_of_crs
@@ -63,6 +65,8 @@ class ProductInfo:
     offset: float
     reference_m: float
     quirks: tuple[str, ...]
+    center_lat_deg: float | None = None
+    center_lon_deg: float | None = None
 
     def to_json(self) -> str:
         d = asdict(self)
@@ -72,8 +76,9 @@ class ProductInfo:
 
 
 def _open_path(path: Path, fmt: str) -> Path:
-    """The file GDAL must open: the label for detached PDS3 products."""
-    if fmt == "raster" and path.suffix.lower() in (".img", ".dat"):
+    """The file GDAL must open: the label for detached PDS3 products (a data ``.IMG`` or a
+    HiRISE-style ``.JP2`` with a ``.LBL`` of the same name beside it)."""
+    if fmt == "raster" and path.suffix.lower() in (".img", ".dat", ".jp2"):
         for ext in (".lbl", ".LBL"):
             label = path.with_suffix(ext)
             if label.exists():
@@ -111,8 +116,7 @@ def _meta(path: Path) -> dict[str, Any]:
     return {"format": "raster"}
 
 
-def _gsd(src: rasterio.DatasetReader, meta: dict[str, Any]) -> float | None:
-    crs = src.crs
+def _gsd(src: rasterio.DatasetReader, crs: CRS | None, meta: dict[str, Any]) -> float | None:
     t = src.transform
     if crs is not None and crs.is_projected and t.b == 0 and t.d == 0:
         factor = crs.linear_units_factor[1] if crs.linear_units_factor else 1.0
@@ -150,21 +154,62 @@ def open_product(path: str | Path) -> tuple[rasterio.DatasetReader, ProductInfo,
         offset=float(src.offsets[0] or 0.0) if src.offsets else 0.0,
         nodata=src.nodata,
         size_bytes=p.stat().st_size,
+        crs_wkt=src.crs.to_wkt() if src.crs else None,
+        path=gdal_path,
     )
     phys, applied = apply_quirks(meta, facts)
-    body = body_of_crs(src.crs) or _body_from_target(meta.get("target"))
+    crs = CRS.from_wkt(phys.crs_wkt) if phys.crs_wkt else src.crs
+    if phys.raw is not None:
+        src = _reopen_raw(src, phys.raw, crs)
+    body = body_of_crs(crs) or _body_from_target(meta.get("target"))
+    lat, lon = _center_lat_lon(src, crs, body)
     info = ProductInfo(
         path=str(p), format=meta["format"], driver=src.driver,
         kind=_kind(meta, phys, src.dtypes[0], p), shape=(src.height, src.width), bands=src.count,
-        dtype=src.dtypes[0], body=body, crs=src.crs.to_wkt() if src.crs else None, gsd_m=_gsd(src, meta),
+        dtype=src.dtypes[0], body=body, crs=crs.to_wkt() if crs else None, gsd_m=_gsd(src, crs, meta),
         min=None, max=None, nodata_fraction=0.0, product_id=meta.get("product_id"),
         mission=meta.get("mission"), instrument=meta.get("instrument"), target=meta.get("target"),
         projection=meta.get("projection"), incidence_deg=meta.get("incidence_deg"),
         emission_deg=meta.get("emission_deg"), phase_deg=meta.get("phase_deg"),
         subsolar_azimuth_deg=meta.get("subsolar_azimuth_deg"), scale=phys.scale, offset=phys.offset,
-        reference_m=phys.reference_m, quirks=tuple(applied),
+        reference_m=phys.reference_m, quirks=tuple(applied), center_lat_deg=lat, center_lon_deg=lon,
     )  # fmt: skip
     return src, info, phys
+
+
+def _reopen_raw(src: rasterio.DatasetReader, raw: RawLayout, crs: CRS | None) -> rasterio.DatasetReader:
+    """Reopen ``src`` through the explicit raw layout a quirk asked for (a VRT in memory)."""
+    georef = src.crs is not None or not src.transform.is_identity
+    xml = raw_vrt(
+        raw, src.width, src.height, crs.to_wkt() if crs else None,
+        tuple(src.transform.to_gdal()) if georef else None, src.nodata,
+    )  # fmt: skip
+    name = src.name
+    src.close()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            return rasterio.open(xml)
+    except RasterioIOError as err:
+        raise InputError(f"{name}: cannot read the raw image layout the label describes: {err}") from None
+
+
+def _center_lat_lon(
+    src: rasterio.DatasetReader, crs: CRS | None, body: str | None
+) -> tuple[float | None, float | None]:
+    """Planetocentric latitude and east longitude in (-180, 180] (deg) of the raster centre."""
+    if crs is None or body is None:
+        return None, None
+    x, y = src.transform @ (src.width / 2.0, src.height / 2.0)
+    try:
+        lons, lats = transform(crs, CRS.from_user_input(BODIES[body].geographic_code), [x], [y])
+    except Exception:
+        return None, None
+    lat, lon = float(lats[0]), float(lons[0])
+    if not (math.isfinite(lat) and math.isfinite(lon)):
+        return None, None
+    lon = lon - 360.0 * math.ceil((lon - 180.0) / 360.0)
+    return lat, lon
 
 
 def _body_from_target(target: str | None) -> str | None:
@@ -182,8 +227,11 @@ def read_physical(
         data = src.read(1, window=window, masked=True)
     except RasterioIOError as err:
         raise InputError(f"{src.name}: data cannot be read (truncated or corrupt file?): {err}") from None
-    vals = np.asarray(data.data, dtype=np.float64) * phys.scale + phys.offset - phys.reference_m
-    out = np.where(np.ma.getmaskarray(data), np.nan, vals)
+    raw = np.asarray(data.data, dtype=np.float64)
+    mask = np.ma.getmaskarray(data)
+    if phys.nodata is not None:
+        mask = mask | (raw == phys.nodata)
+    out = np.where(mask, np.nan, raw * phys.scale + phys.offset - phys.reference_m)
     out[~np.isfinite(out)] = np.nan
     return out
 
@@ -225,7 +273,12 @@ def format_info(info: ProductInfo) -> str:
         f"{info.path}",
         f"  format {info.format} (GDAL {info.driver}), {info.kind}, {info.shape[0]} x {info.shape[1]} px, "
         f"{info.bands} band(s), {info.dtype}",
-        f"  body {info.body or '?'}, CRS {crs}, gsd {info.gsd_m if info.gsd_m is not None else '?'} m",
+        f"  body {info.body or '?'}, CRS {crs}, gsd {info.gsd_m if info.gsd_m is not None else '?'} m"
+        + (
+            f", centre {info.center_lat_deg:.4f} N {info.center_lon_deg:.4f} E"
+            if info.center_lat_deg is not None and info.center_lon_deg is not None
+            else ""
+        ),
         f"  values {info.min} .. {info.max}{unit}, no-data {info.nodata_fraction:.1%}",
         f"  value = DN x {info.scale:g} + {info.offset:g} - {info.reference_m:g}",
         f"  product {info.product_id or '?'}, mission {info.mission or '?'}, "

@@ -67,6 +67,11 @@ def test_metadata_from_labels():
     lola = inspect(REALDATA / SUB / "isis2pds/ldem_4_reduced.cub")
     assert lola.reference_m == 1737400.0 and any("radius-offset" in q for q in lola.quirks)
     assert lola.gsd_m == pytest.approx(22742.52)
+    # global 0-360 map centred on 180 E: the centre is reported in (-180, 180]
+    assert any(q.startswith("longitude-domain-360") for q in lola.quirks)
+    assert lola.center_lon_deg == pytest.approx(180.0) and lola.center_lat_deg == pytest.approx(0.0, abs=1e-9)
+    ulcn = inspect(REALDATA / SUB / "demprep/ulcn2005_lpo_downsampled.cub")
+    assert -180 < ulcn.center_lon_deg <= 180 and -90 <= ulcn.center_lat_deg <= 90
     cas = inspect(REALDATA / SUB / "tgoCassis/tgocassis2isis/MY36_015782_024_0_PAN_cropped.xml")
     assert cas.instrument == "CaSSIS" and cas.gsd_m == pytest.approx(4.0)
 

@@ -73,7 +73,7 @@ def superpixels(
     )
     work_labels = work_labels.astype(np.int32)
     labels = cv2.resize(work_labels, (w, h), interpolation=cv2.INTER_NEAREST) if factor > 1.0 else work_labels
-    return labels, s_px, work, work_labels
+    return labels, s_px, np.asarray(work, np.float32), work_labels
 
 
 @dataclass(frozen=True)
@@ -159,7 +159,7 @@ class Quadtree:
 
     def leaves(self, min_px: int = 1) -> list[tuple[int, int, int]]:
         """Leaves (row, col, side) of side >= ``min_px``: nodes within the limit whose parent is not."""
-        out = []
+        out: list[tuple[int, int, int]] = []
         for s in sorted(self.ranges, reverse=True):
             if s < min_px:
                 break
@@ -277,7 +277,7 @@ def safety_and_sites(
     safety = np.clip(dist / (2.0 * footprint_radius_px), 0.0, 1.0).astype(np.float32)
     fits = dist >= vfde_radius_px
     if not fits.any():
-        return safety, dist, []
+        return safety, dist.astype(np.float32), []
     _, safe_lab, stats, _ = cv2.connectedComponentsWithStats(
         (dist >= footprint_radius_px).astype(np.uint8), connectivity=4
     )
@@ -322,4 +322,4 @@ def safety_and_sites(
         cost = cfg.k_slope / s_s + cfg.k_roughness / r_s + cfg.k_area / a_s
         cands.append(SiteCandidate(r, c, area, slope_p, rough_p, s_s, r_s, a_s, cost))
     cands.sort(key=lambda s: s.cost)
-    return safety, dist, cands
+    return safety, dist.astype(np.float32), cands

@@ -1,0 +1,229 @@
+"""Faithful generated fixtures of products ../shared/realdata lacks, written at test time.
+
+Each writer follows the label layout of the real product family (keywords, objects,
+units, pointer styles) with a small array, and returns the path a user would pass to
+hdabench plus the array it stored, so tests compare what the loaders read against it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rasterio
+from affine import Affine
+
+MARS_R_M = 3396190.0
+MOON_R_M = 1737400.0
+# the float32 HiRISE/ISIS "null" written as MISSING_CONSTANT = 16#FF7FFFFB#
+HIRISE_NULL = float(np.frombuffer(bytes.fromhex("fbff7fff"), "<f4")[0])
+
+
+def _attached(label: str, record_bytes: int, data: bytes) -> bytes:
+    """An attached PDS3 label padded to whole records, its record counts filled in."""
+    n_label = (len(label.encode()) + 40) // record_bytes + 1  # room for the numbers filled in
+    n_data = len(data) // record_bytes
+    for key, value in (("LABEL_RECORDS", n_label), ("IMAGE_RECORD", n_label + 1),
+                       ("FILE_RECORDS", n_label + n_data)):  # fmt: skip
+        label = label.replace(f"@{key}@", str(value))
+    body = label.encode().ljust(n_label * record_bytes, b" ")
+    return body + data
+
+
+def hirise_dteec(
+    folder: Path, lines: int = 40, samples: int = 32, west: bool = False, center_lon: float = 326.85
+) -> tuple[Path, np.ndarray]:
+    """HiRISE DTEEC-style DTM: attached PDS3 label, PC_REAL heights (m) about the Mars
+    areoid, MISSING_CONSTANT = 16#FF7FFFFB# on the no-data border, equirectangular, 1 m."""
+    rng = np.random.default_rng(3)
+    z = (-1500.0 + np.cumsum(rng.normal(0, 0.2, (lines, samples)), axis=1)).astype("<f4")
+    z[:, :3] = HIRISE_NULL  # the ragged no-data edge of a stereo DTM
+    rb = samples * 4
+    label = f"""PDS_VERSION_ID = PDS3
+RECORD_TYPE = FIXED_LENGTH
+RECORD_BYTES = {rb}
+FILE_RECORDS = @FILE_RECORDS@
+LABEL_RECORDS = @LABEL_RECORDS@
+^IMAGE = @IMAGE_RECORD@
+DATA_SET_ID = "MRO-M-HIRISE-5-DTM-V1.0"
+PRODUCT_ID = "DTEEC_002118_1510_003442_1510_A01"
+INSTRUMENT_HOST_NAME = "MARS RECONNAISSANCE ORBITER"
+INSTRUMENT_ID = "HIRISE"
+TARGET_NAME = MARS
+OBJECT = IMAGE_MAP_PROJECTION
+  MAP_PROJECTION_TYPE = "EQUIRECTANGULAR"
+  PROJECTION_LATITUDE_TYPE = PLANETOCENTRIC
+  A_AXIS_RADIUS = {MARS_R_M / 1000} <KM>
+  B_AXIS_RADIUS = {MARS_R_M / 1000} <KM>
+  C_AXIS_RADIUS = {MARS_R_M / 1000} <KM>
+  COORDINATE_SYSTEM_NAME = PLANETOCENTRIC
+  POSITIVE_LONGITUDE_DIRECTION = {"WEST" if west else "EAST"}
+  CENTER_LATITUDE = 0.0 <DEG>
+  CENTER_LONGITUDE = {center_lon} <DEG>
+  LINE_FIRST_PIXEL = 1
+  LINE_LAST_PIXEL = {lines}
+  SAMPLE_FIRST_PIXEL = 1
+  SAMPLE_LAST_PIXEL = {samples}
+  MAP_PROJECTION_ROTATION = 0.0 <DEG>
+  MAP_SCALE = 1.0 <METERS/PIXEL>
+  LINE_PROJECTION_OFFSET = -1708000.0 <PIXEL>
+  SAMPLE_PROJECTION_OFFSET = -2000.0 <PIXEL>
+  EASTERNMOST_LONGITUDE = {center_lon + 0.05} <DEG>
+  WESTERNMOST_LONGITUDE = {center_lon + 0.03} <DEG>
+END_OBJECT = IMAGE_MAP_PROJECTION
+OBJECT = IMAGE
+  LINES = {lines}
+  LINE_SAMPLES = {samples}
+  BANDS = 1
+  OFFSET = 0.0
+  SCALING_FACTOR = 1.0
+  SAMPLE_BITS = 32
+  SAMPLE_TYPE = PC_REAL
+  MISSING_CONSTANT = 16#FF7FFFFB#
+END_OBJECT = IMAGE
+END
+"""
+    path = folder / ("DTEEC_WEST.IMG" if west else "DTEEC_002118_1510_003442_1510_A01.IMG")
+    path.write_bytes(_attached(label, rb, z.tobytes()))
+    return path, np.where(z == HIRISE_NULL, np.nan, z).astype(np.float64)
+
+
+def hirise_rdr_jp2(folder: Path, lines: int = 64, samples: int = 48) -> tuple[Path, Path, np.ndarray]:
+    """HiRISE RDR: a JPEG 2000 image plus a detached PDS3 label whose COMPRESSED_FILE /
+    UNCOMPRESSED_FILE objects hold SCALING_FACTOR and OFFSET (DN -> I/F) and CORE_NULL = 0.
+
+    Returns (label, jp2, I/F array with NaN at CORE_NULL)."""
+    dn = (np.arange(lines * samples).reshape(lines, samples) * 7 % 1000 + 3).astype(np.uint16)
+    dn[-2:, :] = 0  # null lines
+    crs = (
+        'PROJCS["EQUIRECTANGULAR MARS",GEOGCS["GCS_MARS",DATUM["D_MARS",SPHEROID["MARS",'
+        f'{MARS_R_M},0]],PRIMEM["Reference_Meridian",0],UNIT["degree",0.0174532925199433]],'
+        'PROJECTION["Equirectangular"],PARAMETER["standard_parallel_1",0],'
+        'PARAMETER["central_meridian",180],PARAMETER["false_easting",0],'
+        'PARAMETER["false_northing",0],UNIT["metre",1]]'
+    )
+    jp2 = folder / "ESP_011491_1760_RED.JP2"
+    with rasterio.open(
+        jp2, "w", driver="JP2OpenJPEG", width=samples, height=lines, count=1, dtype="uint16",
+        crs=crs, transform=Affine(0.25, 0, 1000.0, 0, -0.25, 2000.0), QUALITY=100, REVERSIBLE="YES",
+    ) as dst:  # fmt: skip
+        dst.write(dn, 1)
+    label = f"""PDS_VERSION_ID = PDS3
+FILE_NAME = "ESP_011491_1760_RED.IMG"
+RECORD_TYPE = FIXED_LENGTH
+RECORD_BYTES = {samples * 2}
+FILE_RECORDS = {lines}
+DATA_SET_ID = "MRO-M-HIRISE-3-RDR-V1.1"
+PRODUCT_ID = "ESP_011491_1760_RED"
+INSTRUMENT_HOST_NAME = "MARS RECONNAISSANCE ORBITER"
+INSTRUMENT_ID = "HIRISE"
+TARGET_NAME = MARS
+INCIDENCE_ANGLE = 62.5 <DEG>
+EMISSION_ANGLE = 1.5 <DEG>
+PHASE_ANGLE = 61.8 <DEG>
+SUB_SOLAR_AZIMUTH = 201.25 <DEG>
+OBJECT = COMPRESSED_FILE
+  FILE_NAME = "ESP_011491_1760_RED.JP2"
+  RECORD_TYPE = UNDEFINED
+  ENCODING_TYPE = "JP2"
+  ENCODING_TYPE_VERSION_NAME = "ISO/IEC15444-1:2004"
+  INTERCHANGE_FORMAT = BINARY
+  UNCOMPRESSED_FILE_NAME = "ESP_011491_1760_RED.IMG"
+  REQUIRED_STORAGE_BYTES = {lines * samples * 2} <BYTES>
+  ^DESCRIPTION = "JP2INFO.TXT"
+END_OBJECT = COMPRESSED_FILE
+OBJECT = UNCOMPRESSED_FILE
+  FILE_NAME = "ESP_011491_1760_RED.IMG"
+  RECORD_TYPE = FIXED_LENGTH
+  RECORD_BYTES = {samples * 2}
+  FILE_RECORDS = {lines}
+  ^IMAGE = "ESP_011491_1760_RED.IMG"
+  OBJECT = IMAGE
+    LINES = {lines}
+    LINE_SAMPLES = {samples}
+    BANDS = 1
+    SAMPLE_TYPE = MSB_UNSIGNED_INTEGER
+    SAMPLE_BITS = 16
+    SAMPLE_BIT_MASK = 2#0000001111111111#
+    SCALING_FACTOR = 2.0e-4
+    OFFSET = 0.01
+    CORE_NULL = 0
+    CORE_LOW_REPR_SATURATION = 1
+    CORE_LOW_INSTR_SATURATION = 2
+    CORE_HIGH_REPR_SATURATION = 1023
+    CORE_HIGH_INSTR_SATURATION = 1022
+  END_OBJECT = IMAGE
+END_OBJECT = UNCOMPRESSED_FILE
+OBJECT = IMAGE_MAP_PROJECTION
+  MAP_PROJECTION_TYPE = "EQUIRECTANGULAR"
+  A_AXIS_RADIUS = {MARS_R_M / 1000} <KM>
+  B_AXIS_RADIUS = {MARS_R_M / 1000} <KM>
+  C_AXIS_RADIUS = {MARS_R_M / 1000} <KM>
+  POSITIVE_LONGITUDE_DIRECTION = EAST
+  CENTER_LATITUDE = 0.0 <DEG>
+  CENTER_LONGITUDE = 180.0 <DEG>
+  MAP_SCALE = 0.25 <METERS/PIXEL>
+  LINE_PROJECTION_OFFSET = 8000.0 <PIXEL>
+  SAMPLE_PROJECTION_OFFSET = -4000.0 <PIXEL>
+END_OBJECT = IMAGE_MAP_PROJECTION
+END
+"""
+    lbl = folder / "ESP_011491_1760_RED.LBL"
+    lbl.write_text(label)
+    iof = np.where(dn == 0, np.nan, dn * 2.0e-4 + 0.01)
+    return lbl, jp2, iof
+
+
+def hirise_edr_suffix(folder: Path, lines: int = 12, samples: int = 40) -> tuple[Path, np.ndarray]:
+    """HiRISE-EDR-style image lines: LINE_PREFIX_BYTES of line header and buffer pixels and
+    LINE_SUFFIX_BYTES of dark reference pixels around MSB 16-bit image samples; attached
+    label with ^IMAGE in records."""
+    pre, suf = 6, 8
+    dn = ((np.arange(lines * samples).reshape(lines, samples) * 13) % 4000 + 100).astype(">u2")
+    rb = pre + samples * 2 + suf
+    rows = b"".join(b"\xaa" * pre + dn[i].tobytes() + b"\x55" * suf for i in range(lines))
+    label = f"""PDS_VERSION_ID = PDS3
+RECORD_TYPE = FIXED_LENGTH
+RECORD_BYTES = {rb}
+FILE_RECORDS = @FILE_RECORDS@
+LABEL_RECORDS = @LABEL_RECORDS@
+^IMAGE = @IMAGE_RECORD@
+DATA_SET_ID = "MRO-M-HIRISE-2-EDR-V1.0"
+PRODUCT_ID = "PSP_001330_2015_RED5_0"
+INSTRUMENT_ID = "HIRISE"
+TARGET_NAME = MARS
+OBJECT = IMAGE
+  LINES = {lines}
+  LINE_SAMPLES = {samples}
+  LINE_PREFIX_BYTES = {pre}
+  LINE_SUFFIX_BYTES = {suf}
+  SAMPLE_TYPE = MSB_UNSIGNED_INTEGER
+  SAMPLE_BITS = 16
+END_OBJECT = IMAGE
+END
+"""
+    path = folder / "PSP_001330_2015_RED5_0.IMG"
+    path.write_bytes(_attached(label, rb, rows))
+    return path, dn.astype(np.float64)
+
+
+def lroc_nac_dtm_geotiff(folder: Path, size: int = 48) -> tuple[Path, np.ndarray]:
+    """LROC NAC DTM as released (``NAC_DTM_*.TIF``): GeoTIFF float32 heights (m) above the
+    1737.4 km sphere, equirectangular Moon CRS, 2 m posts, no-data -3.4028226550889045e38."""
+    rng = np.random.default_rng(5)
+    z = (-2300.0 + np.cumsum(np.cumsum(rng.normal(0, 0.01, (size, size)), 0), 1)).astype(np.float32)
+    z[-5:, -5:] = HIRISE_NULL
+    crs = (
+        'PROJCS["EQUIRECTANGULAR MOON",GEOGCS["GCS_MOON",DATUM["D_MOON",SPHEROID["MOON_localRadius",'
+        f'{MOON_R_M},0]],PRIMEM["Reference_Meridian",0],UNIT["degree",0.0174532925199433]],'
+        'PROJECTION["Equirectangular"],PARAMETER["standard_parallel_1",0.67],'
+        'PARAMETER["central_meridian",23.47],PARAMETER["false_easting",0],'
+        'PARAMETER["false_northing",0],UNIT["metre",1]]'
+    )
+    path = folder / "NAC_DTM_APOLLO11.TIF"
+    with rasterio.open(
+        path, "w", driver="GTiff", width=size, height=size, count=1, dtype="float32", crs=crs,
+        transform=Affine(2.0, 0, -48.0, 0, -2.0, 20350.0), nodata=HIRISE_NULL,
+    ) as dst:  # fmt: skip
+        dst.write(z, 1)
+    return path, np.where(z == HIRISE_NULL, np.nan, z).astype(np.float64)

@@ -1,0 +1,112 @@
+"""Product families ../shared/realdata lacks, as faithful generated fixtures, and the quirks
+they expose (COMPRESSED_FILE scaling, LINE_SUFFIX_BYTES, west-positive longitudes)."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+import rasterio
+from conftest import REALDATA
+from hdabench.loaders.product import inspect, open_product, read_physical
+from pds_fixtures import hirise_dteec, hirise_edr_suffix, hirise_rdr_jp2, lroc_nac_dtm_geotiff
+
+from hdabench.cli import main
+from hdabench.errors import InputError
+
+
+def _read(path):
+    src, info, phys = open_product(path)
+    with src:
+        return info, read_physical(src, phys)
+
+
+def _meridian(wkt: str) -> float:
+    return float(re.search(r'central_meridian",([-\d.eE+]+)', wkt).group(1))
+
+
+def test_hirise_dteec_float_dtm_with_missing_constant(tmp_path):
+    path, z = hirise_dteec(tmp_path)
+    info = inspect(path)
+    assert (info.kind, info.body, info.shape, info.dtype) == ("dem", "mars", (40, 32), "float32")
+    assert info.gsd_m == 1.0
+    assert info.product_id.startswith("DTEEC_") and info.instrument == "HIRISE"
+    assert info.nodata_fraction == pytest.approx(3 / 32)
+    assert info.min == pytest.approx(np.nanmin(z)) and info.max == pytest.approx(np.nanmax(z))
+    _, v = _read(path)
+    np.testing.assert_array_equal(np.isnan(v), np.isnan(z))
+    np.testing.assert_allclose(v, z, equal_nan=True)
+    # label longitudes 0-360 (CENTER_LONGITUDE 326.85): reported east-positive in (-180, 180]
+    assert any(q.startswith("longitude-domain-360") for q in info.quirks)
+    with rasterio.open(path) as src:  # independent: equirectangular inverse by hand
+        x, y = src.transform @ (16, 20)
+    lon = 326.85 + math.degrees(x / 3396190.0) - 360.0
+    assert info.center_lon_deg == pytest.approx(lon, abs=1e-6)
+    assert info.center_lat_deg == pytest.approx(math.degrees(y / 3396190.0), abs=1e-6)
+
+
+def test_west_positive_longitude_meridian_is_corrected(tmp_path):
+    east, _ = hirise_dteec(tmp_path, center_lon=-30.0)
+    west, _ = hirise_dteec(tmp_path, west=True, center_lon=30.0)  # 30 W is -30 E
+    with rasterio.open(west) as src:
+        assert _meridian(src.crs.to_wkt()) == 30.0  # what GDAL 3.10 makes of it (wrong)
+    a, b = inspect(east), inspect(west)
+    assert _meridian(b.crs) == -30.0 and any(q.startswith("west-positive") for q in b.quirks)
+    assert b.center_lon_deg == pytest.approx(a.center_lon_deg, abs=1e-9)
+
+
+def test_west_positive_isis_cube(tmp_path):
+    src = REALDATA / "isis3/isis2pds/ldem_4_reduced.cub"
+    if not src.exists():
+        pytest.skip(f"realdata not present at {REALDATA}")
+    raw = src.read_bytes()
+    cube = tmp_path / "west.cub"
+    cube.write_bytes(
+        raw.replace(b"LongitudeDirection = PositiveEast", b"LongitudeDirection = PositiveWest").replace(
+            b"CenterLongitude    = 180.0", b"CenterLongitude    =  90.0"
+        )
+    )
+    info = inspect(cube)
+    assert _meridian(info.crs) == -90.0 and info.min == inspect(src).min
+
+
+def test_hirise_rdr_jp2_label_scaling(tmp_path):
+    lbl, jp2, iof = hirise_rdr_jp2(tmp_path)
+    with rasterio.open(lbl) as src:  # GDAL opens the JP2 through the label but drops the scaling
+        assert src.scales[0] == 1.0 and src.offsets[0] == 0.0 and src.nodata is None
+    for path in (lbl, jp2):  # the label is found beside the JP2 too
+        info, v = _read(path)
+        assert info.kind == "image" and info.body == "mars" and info.gsd_m == 0.25
+        assert info.scale == 2e-4 and info.offset == 0.01
+        assert any(q.startswith("compressed-file-scaling") for q in info.quirks)
+        assert not any(q.startswith("truncated") for q in info.quirks)
+        np.testing.assert_allclose(v, iof, rtol=1e-12, equal_nan=True)
+        assert (info.incidence_deg, info.subsolar_azimuth_deg) == (62.5, 201.25)
+    assert inspect(lbl).nodata_fraction == pytest.approx(2 / 64)
+    jp2.unlink()
+    with pytest.raises(InputError, match=r"RED\.LBL: COMPRESSED_FILE names ESP_011491_1760_RED\.JP2"):
+        inspect(lbl)
+
+
+def test_line_prefix_and_suffix_bytes(tmp_path):
+    path, dn = hirise_edr_suffix(tmp_path)
+    with rasterio.open(path) as src:
+        gdal = src.read(1).astype(np.float64)
+    info, v = _read(path)
+    np.testing.assert_array_equal(v, dn)
+    assert any(q.startswith("line-suffix-bytes") for q in info.quirks)
+    if np.array_equal(gdal, dn):  # pragma: no cover - a GDAL that learnt LINE_SUFFIX_BYTES
+        pytest.xfail("GDAL now reads LINE_SUFFIX_BYTES itself; the quirk is harmless but unneeded")
+
+
+def test_lroc_nac_dtm_geotiff(tmp_path, capsys):
+    path, z = lroc_nac_dtm_geotiff(tmp_path)
+    assert main(["info", str(path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert (d["kind"], d["body"], d["shape"], d["gsd_m"]) == ("dem", "moon", [48, 48], 2.0)
+    assert d["nodata_fraction"] == pytest.approx(25 / 48**2)
+    assert d["min"] == pytest.approx(np.nanmin(z)) and d["max"] == pytest.approx(np.nanmax(z))
+    assert d["center_lon_deg"] == pytest.approx(23.47, abs=1e-9)  # the grid is centred on x = 0
