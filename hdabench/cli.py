@@ -112,6 +112,13 @@ def _build_parser() -> argparse.ArgumentParser:
     ig.add_argument("products", nargs="+", help="DEM products (PDS3, PDS4, ISIS3, GeoTIFF, ...)")
     ig.add_argument("--image", help="ortho image to resample onto the DEM grid (else rendered from the DEM)")
     ig.add_argument("--gsd", type=float, help="DEM pixel size (m) when the product has no metric CRS")
+    ig.add_argument("--target-gsd", type=float, help="resample tiles to this pixel size (m)")
+    ig.add_argument(
+        "--augment", metavar="CLASS",
+        help="add the sub-resolution craters and rocks of a synthetic terrain class (e.g. rocky-mare) "
+        "as labels; needs --target-gsd finer than the DEM",
+    )  # fmt: skip
+    ig.add_argument("--seed", type=int, default=0, help="seed of the augmentation (default 0)")
     ig.add_argument("--tile", type=int, default=1024, help="tile size (px)")
     ig.add_argument("--overlap", type=int, default=0, help="pixels shared by neighbouring tiles")
     ig.add_argument("--lander", default="nova-c")
@@ -120,15 +127,16 @@ def _build_parser() -> argparse.ArgumentParser:
     ig.add_argument("--out", required=True, help="suite folder")
 
     fe = sub.add_parser("fetch", parents=[quiet], help="download the products a recipe lists (resumable)")
-    fe.add_argument("recipe", help="TOML recipe: [[product]] url, sha256, size, name")
+    fe.add_argument("recipe", help="TOML recipe ([[product]] url, sha256, size, name) or a built-in name")
+    fe.add_argument("--mirror", help="base URL replacing the recipe's base_url")
     fe.add_argument("--out", default=".", help="folder for the products")
 
     inf = sub.add_parser("info", parents=[quiet], help="what hdabench makes of a planetary product")
     inf.add_argument("product", help="PDS3 (.IMG/.LBL), PDS4 (.xml), ISIS3 (.cub), GeoTIFF, JP2 ...")
     inf.add_argument("--json", action="store_true", help="one JSON object")
 
-    ls = sub.add_parser("list", parents=[quiet], help="list known landers or suites")
-    ls.add_argument("what", choices=("landers", "suites", "methods"))
+    ls = sub.add_parser("list", parents=[quiet], help="list known landers, suites, methods or recipes")
+    ls.add_argument("what", choices=("landers", "suites", "methods", "recipes"))
     ls.add_argument("--landers", help="TOML file of extra lander profiles")
 
     d = sub.add_parser(
@@ -243,6 +251,9 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         args.lander,
         sun_elevation_deg=args.sun_elevation,
         sun_azimuth_deg=args.sun_azimuth,
+        target_gsd_m=args.target_gsd,
+        augment=args.augment,
+        seed=args.seed,
         log=(lambda m: None) if args.quiet else print,
     )
     return 0
@@ -251,7 +262,7 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
 def _cmd_fetch(args: argparse.Namespace) -> int:
     from hdabench.loaders.fetch import fetch
 
-    fetch(args.recipe, args.out, log=(lambda m: None) if args.quiet else print)
+    fetch(args.recipe, args.out, log=(lambda m: None) if args.quiet else print, mirror=args.mirror)
     return 0
 
 
@@ -330,6 +341,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
         for name, target in sorted(registered().items()):
             print(f"{name:<12} {target}")
+        return 0
+    if args.what == "recipes":
+        from hdabench.loaders.fetch import builtin_recipes, load_recipe
+
+        for name, path in builtin_recipes().items():
+            items = load_recipe(path)
+            print(f"{name:<16} {len(items)} products, {sum(i.size for i in items) / 1e6:.1f} MB")
         return 0
     if args.what == "suites":
         from hdabench.suites import SUITES

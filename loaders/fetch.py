@@ -8,6 +8,10 @@ A recipe is a TOML file::
     size = 123456789          # bytes
     name = "NAC_DTM_APOLLO11.TIF"   # optional; default: the URL's last path part
 
+A recipe may instead set a top-level ``base_url`` and give each product a ``path`` below
+it; ``--mirror URL`` then replaces the base (a local mirror, or a loopback server in
+tests). Built-in recipes (``hdabench list recipes``) are named without ``.toml``.
+
 Each product is downloaded to ``<out>/<name>.part`` and renamed to ``<name>`` only after
 its size and sha256 match. An interrupted download resumes with an HTTP ``Range``
 request (a server that ignores it restarts the file from zero). Products already
@@ -25,7 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import urlparse
 
-from hdabench.errors import InputError
+import hdabench
+from hdabench.errors import InputError, did_you_mean
 from hdabench.tomlfile import read_toml
 
 CHUNK = 1 << 20
@@ -41,10 +46,35 @@ class RecipeItem:
     name: str
 
 
-def load_recipe(path: str | Path) -> list[RecipeItem]:
-    """Parse and check a recipe file."""
-    p = Path(path)
+RECIPES_DIR = Path(hdabench.__file__).resolve().parent / "data" / "recipes"
+
+
+def builtin_recipes() -> dict[str, Path]:
+    """The recipes shipped with hdabench, by name."""
+    return {p.stem: p for p in sorted(RECIPES_DIR.glob("*.toml"))}
+
+
+def recipe_path(recipe: str | Path) -> Path:
+    """A recipe file: the path itself, else a built-in recipe of that name."""
+    p = Path(recipe)
+    if p.exists():
+        return p
+    known = builtin_recipes()
+    if str(recipe) in known:
+        return known[str(recipe)]
+    raise InputError(
+        f"{recipe}: no such recipe file or built-in recipe{did_you_mean(str(recipe), list(known))}"
+        f" (built-in: {', '.join(known) or 'none'})"
+    )
+
+
+def load_recipe(path: str | Path, mirror: str | None = None) -> list[RecipeItem]:
+    """Parse and check a recipe file (or built-in recipe name); ``mirror`` replaces its base_url."""
+    p = recipe_path(path)
     data = read_toml(p, "recipe")
+    base = mirror or data.get("base_url")
+    if base is not None and (not isinstance(base, str) or urlparse(base).scheme not in ("http", "https")):
+        raise InputError(f"{p}: base_url must be an http(s) URL, got {base!r}")
     items = data.get("product")
     if not isinstance(items, list) or not items:
         raise InputError(f"{p}: a recipe needs [[product]] tables with url, sha256 and size")
@@ -54,6 +84,9 @@ def load_recipe(path: str | Path) -> list[RecipeItem]:
         if not isinstance(it, dict):
             raise InputError(f"{where}: must be a table")
         url, sha, size = it.get("url"), it.get("sha256"), it.get("size")
+        rel = it.get("path")
+        if url is None and isinstance(rel, str) and base:
+            url = base.rstrip("/") + "/" + rel.lstrip("/")
         if not isinstance(url, str) or urlparse(url).scheme not in ("http", "https"):
             raise InputError(f"{where}: url must be an http(s) URL, got {url!r}")
         if (
@@ -131,9 +164,11 @@ def fetch_item(
     return status
 
 
-def fetch(recipe: str | Path, out: str | Path, log: Callable[[str], None] = print) -> list[Path]:
+def fetch(
+    recipe: str | Path, out: str | Path, log: Callable[[str], None] = print, mirror: str | None = None
+) -> list[Path]:
     """Fetch every product of ``recipe`` into ``out``; returns the product paths."""
-    items = load_recipe(recipe)
+    items = load_recipe(recipe, mirror)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -197,19 +197,23 @@ def _reopen_raw(src: rasterio.DatasetReader, raw: RawLayout, crs: CRS | None) ->
 def _center_lat_lon(
     src: rasterio.DatasetReader, crs: CRS | None, body: str | None
 ) -> tuple[float | None, float | None]:
-    """Planetocentric latitude and east longitude in (-180, 180] (deg) of the raster centre."""
-    if crs is None or body is None:
-        return None, None
+    """Latitude and longitude (deg) of the raster centre, see :func:`lat_lon`."""
     x, y = src.transform @ (src.width / 2.0, src.height / 2.0)
+    return lat_lon(crs, body, x, y)
+
+
+def lat_lon(crs: CRS | None, body: str | None, x: float, y: float) -> tuple[float | None, float | None]:
+    """Planetocentric latitude and east longitude in (-180, 180] (deg) of map point (x, y)."""
+    if crs is None or body is None or body not in BODIES:
+        return None, None
     try:
         lons, lats = transform(crs, CRS.from_user_input(BODIES[body].geographic_code), [x], [y])
-    except Exception:
+    except Exception:  # PROJ cannot relate the CRSs: report no position
         return None, None
     lat, lon = float(lats[0]), float(lons[0])
     if not (math.isfinite(lat) and math.isfinite(lon)):
         return None, None
-    lon = lon - 360.0 * math.ceil((lon - 180.0) / 360.0)
-    return lat, lon
+    return lat, lon - 360.0 * math.ceil((lon - 180.0) / 360.0)
 
 
 def _body_from_target(target: str | None) -> str | None:

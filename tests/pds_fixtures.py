@@ -93,7 +93,8 @@ def hirise_rdr_jp2(folder: Path, lines: int = 64, samples: int = 48) -> tuple[Pa
     UNCOMPRESSED_FILE objects hold SCALING_FACTOR and OFFSET (DN -> I/F) and CORE_NULL = 0.
 
     Returns (label, jp2, I/F array with NaN at CORE_NULL)."""
-    dn = (np.arange(lines * samples).reshape(lines, samples) * 7 % 1000 + 3).astype(np.uint16)
+    yy, xx = np.mgrid[0:lines, 0:samples]
+    dn = (3 + (2 * yy + 5 * xx + 40 * np.sin(xx / 5.0) * np.cos(yy / 7.0)) % 1000).astype(np.uint16)
     dn[-2:, :] = 0  # null lines
     crs = (
         'PROJCS["EQUIRECTANGULAR MARS",GEOGCS["GCS_MARS",DATUM["D_MARS",SPHEROID["MARS",'

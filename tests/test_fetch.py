@@ -119,3 +119,40 @@ def test_bad_hash_size_404_and_recipe(tmp_path, server, capsys):
     bad.write_text('[[product]]\nurl = "ftp://x/y"\nsha256 = "zz"\nsize = 1\n')
     with pytest.raises(InputError, match="http"):
         load_recipe(bad)
+
+
+def test_builtin_recipe_hashes_match_the_real_files():
+    from conftest import REALDATA
+
+    items = load_recipe("isis3-testdata")
+    assert len(items) == 15 and all(
+        i.url.startswith("https://raw.githubusercontent.com/DOI-USGS/ISIS3/") for i in items
+    )
+    root = REALDATA / "isis3"
+    if not root.is_dir():
+        pytest.skip(f"realdata not present at {REALDATA}")
+    for it in items:
+        rel = it.url.split("/isis/tests/data/", 1)[1]
+        data = (root / rel).read_bytes()
+        assert (len(data), hashlib.sha256(data).hexdigest()) == (it.size, it.sha256), rel
+
+
+def test_builtin_recipe_fetched_from_a_mirror(server, tmp_path, capsys):
+    from conftest import REALDATA
+
+    root = REALDATA / "isis3"
+    if not root.is_dir():
+        pytest.skip(f"realdata not present at {REALDATA}")
+    _Handler.files = {
+        f"/mirror/{p.relative_to(root)}": p.read_bytes() for p in root.rglob("*") if p.is_file()
+    }
+    out = tmp_path / "isis3"
+    assert (
+        main(["fetch", "isis3-testdata", "--mirror", f"{server}/mirror/", "--out", str(out), "--quiet"]) == 0
+    )
+    assert len(list(out.iterdir())) == 15
+    assert main(["info", str(out / "ldem_4_reduced.cub"), "--json"]) == 0
+    assert '"kind": "dem"' in capsys.readouterr().out
+    assert main(["list", "recipes"]) == 0 and "isis3-testdata" in capsys.readouterr().out
+    assert main(["fetch", "isis3-testdat", "--out", str(out)]) == 2
+    assert "did you mean 'isis3-testdata'" in capsys.readouterr().err

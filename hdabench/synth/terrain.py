@@ -59,14 +59,7 @@ def generate_terrain(tc: TerrainClass, size: int, gsd_m: float, rng: np.random.G
     """Draw one DEM of ``size`` x ``size`` pixels at ``gsd_m`` from terrain class ``tc``."""
     z = fractal_surface((size, size), gsd_m, tc.rms_slope_deg, tc.hurst, rng)
     extent = size * gsd_m
-    cx, cy, cd, cdepth = [], [], [], []
-
-    def add_crater(x: float, y: float, d: float, degrade: float) -> None:
-        depth = stamp_crater(z, x, y, d, gsd_m, tc.craters.floor_frac, degrade)
-        cx.append(x)
-        cy.append(y)
-        cd.append(d)
-        cdepth.append(depth)
+    craters = _Features()
 
     ejecta = None
     if tc.ejecta_crater_d_m is not None:
@@ -76,40 +69,73 @@ def generate_terrain(tc: TerrainClass, size: int, gsd_m: float, rng: np.random.G
         dist = 0.5 * extent + 0.3 * d_big
         x = size / 2 + np.cos(ang) * dist / gsd_m
         y = size / 2 + np.sin(ang) * dist / gsd_m
-        add_crater(x, y, d_big, 0.0)
+        craters.add(x, y, d_big, stamp_crater(z, x, y, d_big, gsd_m, tc.craters.floor_frac, 0.0))
         ejecta = (x, y, d_big / 2 / gsd_m)
 
-    pop = tc.craters
-    margin_m = pop.d_max_m / 2
-    area = (extent + 2 * margin_m) ** 2
-    diam = sample_diameters(lambda d: cumulative(pop, d), pop.d_min_m, pop.d_max_m, area, rng)
-    diam = np.sort(diam)[::-1]  # big craters first, small ones on top of them
-    for d in diam:
-        x = rng.uniform(-margin_m, extent + margin_m) / gsd_m
-        y = rng.uniform(-margin_m, extent + margin_m) / gsd_m
+    add_craters(z, tc.craters, tc.craters.d_min_m, tc.craters.d_max_m, gsd_m, rng, craters)
+    rocks = _Features()
+    add_rocks(z, tc, MIN_ROCK_PX * gsd_m, tc.rock_d_max_m, gsd_m, rng, rocks, ejecta)
+    return Terrain(z, craters.table(), rocks.table())
+
+
+class _Features:
+    """Accumulates labelled features (pixel x, y; diameter m; depth or height m)."""
+
+    def __init__(self) -> None:
+        self.x: list[float] = []
+        self.y: list[float] = []
+        self.d: list[float] = []
+        self.size: list[float] = []
+
+    def add(self, x: float, y: float, d: float, size: float) -> None:
+        self.x.append(float(x))
+        self.y.append(float(y))
+        self.d.append(float(d))
+        self.size.append(float(size))
+
+    def table(self) -> FeatureTable:
+        return FeatureTable(np.array(self.x), np.array(self.y), np.array(self.d), np.array(self.size))
+
+
+def add_craters(
+    z: NDArray[np.float32], pop: CraterPopulation, d_min_m: float, d_max_m: float, gsd_m: float,
+    rng: np.random.Generator, out: _Features,
+) -> None:  # fmt: skip
+    """Draw the craters of ``pop`` with D in [d_min_m, d_max_m) onto ``z`` in place.
+
+    Centres fall up to d_max/2 outside the grid, so partial craters at the edges appear
+    with the right density; big craters are stamped first, small ones on top of them.
+    """
+    rows, cols = z.shape
+    margin_m = d_max_m / 2
+    area = (rows * gsd_m + 2 * margin_m) * (cols * gsd_m + 2 * margin_m)
+    diam = sample_diameters(lambda d: cumulative(pop, d), d_min_m, d_max_m, area, rng)
+    for d in np.sort(diam)[::-1]:
+        x = rng.uniform(-margin_m, cols * gsd_m + margin_m) / gsd_m
+        y = rng.uniform(-margin_m, rows * gsd_m + margin_m) / gsd_m
         fresh = rng.uniform() < pop.fresh_fraction
         degrade = 0.0 if fresh else float(rng.uniform(*pop.degradation_range))
-        add_crater(float(x), float(y), float(d), degrade)
-
-    rx, ry, rd, rh = _place_rocks(z, tc, size, gsd_m, rng, ejecta)
-    craters = FeatureTable(np.array(cx), np.array(cy), np.array(cd), np.array(cdepth))
-    rocks = FeatureTable(np.array(rx), np.array(ry), np.array(rd), np.array(rh))
-    return Terrain(z, craters, rocks)
+        out.add(x, y, d, stamp_crater(z, float(x), float(y), float(d), gsd_m, pop.floor_frac, degrade))
 
 
-def _place_rocks(z, tc, size, gsd_m, rng, ejecta):  # type: ignore[no-untyped-def]
+def add_rocks(
+    z: NDArray[np.float32], tc: TerrainClass, d_min_m: float, d_max_m: float, gsd_m: float,
+    rng: np.random.Generator, out: _Features, ejecta: tuple[float, float, float] | None = None,
+) -> None:  # fmt: skip
+    """Draw Golombek-Rapp rocks of class ``tc`` with D in [d_min_m, d_max_m) onto ``z``.
+
+    With ``ejecta`` = (x, y, radius) in pixels, the abundance rises towards that rim as
+    described in :class:`TerrainClass`.
+    """
     k_max = max(tc.rock_k, tc.ejecta_rock_k if ejecta else 0.0)
-    rx: list[float] = []
-    ry: list[float] = []
-    rd: list[float] = []
-    rh: list[float] = []
-    if k_max <= 0:
-        return rx, ry, rd, rh
-    d_min = MIN_ROCK_PX * gsd_m
-    extent = size * gsd_m
-    diam = sample_diameters(lambda d: cumulative_number(d, k_max), d_min, tc.rock_d_max_m, extent**2, rng)
-    xs = rng.uniform(0, size, diam.size)
-    ys = rng.uniform(0, size, diam.size)
+    if k_max <= 0 or d_min_m >= d_max_m:
+        return
+    rows, cols = z.shape
+    diam = sample_diameters(
+        lambda d: cumulative_number(d, k_max), d_min_m, d_max_m, rows * cols * gsd_m**2, rng
+    )
+    xs = rng.uniform(0, cols, diam.size)
+    ys = rng.uniform(0, rows, diam.size)
     keep_u = rng.uniform(size=diam.size)
     for d, x, y, u in zip(diam, xs, ys, keep_u, strict=True):
         k_here = tc.rock_k
@@ -121,9 +147,4 @@ def _place_rocks(z, tc, size, gsd_m, rng, ejecta):  # type: ignore[no-untyped-de
         # so accept with the ratio of the two number densities at this diameter (<= 1)
         if k_here < k_max and u > number_density(d, k_here) / number_density(d, k_max):
             continue
-        h = stamp_rock(z, float(x), float(y), float(d), gsd_m)
-        rx.append(float(x))
-        ry.append(float(y))
-        rd.append(float(d))
-        rh.append(h)
-    return rx, ry, rd, rh
+        out.add(x, y, d, stamp_rock(z, float(x), float(y), float(d), gsd_m))
