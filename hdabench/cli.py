@@ -119,6 +119,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "as labels; needs --target-gsd finer than the DEM",
     )  # fmt: skip
     ig.add_argument("--seed", type=int, default=0, help="seed of the augmentation (default 0)")
+    ig.add_argument("--definition", choices=("pads", "plane"), default="pads", help="truth definition")
     ig.add_argument("--tile", type=int, default=1024, help="tile size (px)")
     ig.add_argument("--overlap", type=int, default=0, help="pixels shared by neighbouring tiles")
     ig.add_argument("--lander", default="nova-c")
@@ -249,6 +250,7 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         args.tile,
         args.overlap,
         args.lander,
+        definition=args.definition,
         sun_elevation_deg=args.sun_elevation,
         sun_azimuth_deg=args.sun_azimuth,
         target_gsd_m=args.target_gsd,

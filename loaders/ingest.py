@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import rasterio
 from affine import Affine
 from hdabench.loaders.product import ProductInfo, lat_lon, open_product, read_physical
 from numpy.typing import NDArray
@@ -54,6 +55,7 @@ from hdabench.truth.compute import DEFINITION_VERSIONS
 
 GENERATOR = "hdabench.loaders.ingest"
 MARGIN_POSTS = 2  # source posts read beyond a tile for resampling
+CACHE_MB = 64  # GDAL block cache during an ingest
 
 
 @dataclass(frozen=True)
@@ -108,6 +110,21 @@ def ingest(
     log: Callable[[str], None] = print,
 ) -> IngestReport:
     """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring)."""
+    # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
+    # memory grows with the product. A few tiles' worth is all windowed reads need.
+    with rasterio.Env(GDAL_CACHEMAX=CACHE_MB):
+        return _ingest(
+            products, Path(out), image, gsd_m, tile, overlap, lander, definition, sun_elevation_deg,
+            sun_azimuth_deg, max_nodata, target_gsd_m, augment, seed, log,
+        )  # fmt: skip
+
+
+def _ingest(
+    products: list[str | Path], folder: Path, image: str | Path | None, gsd_m: float | None, tile: int,
+    overlap: int, lander: str, definition: str, sun_elevation_deg: float | None,
+    sun_azimuth_deg: float | None, max_nodata: float, target_gsd_m: float | None, augment: str | None,
+    seed: int, log: Callable[[str], None],
+) -> IngestReport:  # fmt: skip
     if tile < 32:
         raise InputError(f"--tile must be at least 32 px, got {tile}")
     if not 0 <= overlap < tile:
@@ -118,7 +135,6 @@ def ingest(
         raise InputError(f"--target-gsd must be > 0 m, got {target_gsd_m}")
     tc = terrain_class(augment) if augment else None
     prof = get_lander(lander)
-    folder = Path(out)
     if (folder / "suite.json").exists():
         meta = json.loads((folder / "suite.json").read_text(encoding="utf-8"))
         if meta.get("generator") != GENERATOR:
