@@ -228,3 +228,70 @@ def lroc_nac_dtm_geotiff(folder: Path, size: int = 48) -> tuple[Path, np.ndarray
     ) as dst:  # fmt: skip
         dst.write(z, 1)
     return path, np.where(z == HIRISE_NULL, np.nan, z).astype(np.float64)
+
+
+def lola_ldem(folder: Path, ppd: int = 1) -> tuple[Path, np.ndarray]:
+    """LOLA LDEM_<ppd> (LRO-L-LOLA-4-GDR-V1.0): detached PDS3 label, LSB_INTEGER DN with
+    SCALING_FACTOR 0.5 and OFFSET 1737400 (the lunar radius), simple cylindrical 0-360 E.
+
+    Returns (label, heights in metres = DN x 0.5)."""
+    lines, samples = 180 * ppd, 360 * ppd
+    yy, xx = np.mgrid[0:lines, 0:samples]
+    dn = (8000 * np.sin(np.radians(xx / ppd)) * np.cos(np.radians(yy / ppd - 90)) ** 2).astype("<i2")
+    name = f"LDEM_{ppd}"
+    dn.tofile(folder / f"{name}.IMG")
+    km_per_px = 2 * np.pi * MOON_R_M / 1000 / 360 / ppd
+    label = f"""PDS_VERSION_ID = "PDS3"
+RECORD_TYPE = FIXED_LENGTH
+RECORD_BYTES = {samples * 2}
+FILE_RECORDS = {lines}
+^IMAGE = "{name}.IMG"
+DATA_SET_ID = "LRO-L-LOLA-4-GDR-V1.0"
+PRODUCT_ID = "{name}"
+INSTRUMENT_HOST_NAME = "LUNAR RECONNAISSANCE ORBITER"
+INSTRUMENT_NAME = "LUNAR ORBITER LASER ALTIMETER"
+INSTRUMENT_ID = "LOLA"
+TARGET_NAME = MOON
+OBJECT = IMAGE
+  NAME = HEIGHT
+  LINES = {lines}
+  LINE_SAMPLES = {samples}
+  SAMPLE_TYPE = LSB_INTEGER
+  SAMPLE_BITS = 16
+  UNIT = METER
+  SCALING_FACTOR = 0.5
+  OFFSET = 1737400.
+  DESCRIPTION = "Each sample represents height relative to a reference radius (OFFSET) and is
+    generated using preliminary LOLA data."
+END_OBJECT = IMAGE
+OBJECT = IMAGE_MAP_PROJECTION
+  MAP_PROJECTION_TYPE = "SIMPLE CYLINDRICAL"
+  A_AXIS_RADIUS = 1737.4 <KM>
+  B_AXIS_RADIUS = 1737.4 <KM>
+  C_AXIS_RADIUS = 1737.4 <KM>
+  FIRST_STANDARD_PARALLEL = 'N/A'
+  SECOND_STANDARD_PARALLEL = 'N/A'
+  POSITIVE_LONGITUDE_DIRECTION = "EAST"
+  CENTER_LATITUDE = 0.0 <DEG>
+  CENTER_LONGITUDE = 180.0 <DEG>
+  REFERENCE_LATITUDE = 'N/A'
+  REFERENCE_LONGITUDE = 'N/A'
+  LINE_FIRST_PIXEL = 1
+  LINE_LAST_PIXEL = {lines}
+  SAMPLE_FIRST_PIXEL = 1
+  SAMPLE_LAST_PIXEL = {samples}
+  MAP_PROJECTION_ROTATION = 0.0
+  MAP_RESOLUTION = {ppd} <PIX/DEG>
+  MAP_SCALE = {km_per_px:.8f} <KM/PIXEL>
+  MAXIMUM_LATITUDE = 90 <DEG>
+  MINIMUM_LATITUDE = -90 <DEG>
+  LINE_PROJECTION_OFFSET = {lines / 2 - 0.5} <PIXEL>
+  SAMPLE_PROJECTION_OFFSET = {samples / 2 - 0.5} <PIXEL>
+  EASTERNMOST_LONGITUDE = 360 <DEG>
+  WESTERNMOST_LONGITUDE = 0 <DEG>
+END_OBJECT = IMAGE_MAP_PROJECTION
+END
+"""
+    lbl = folder / f"{name}.LBL"
+    lbl.write_text(label)
+    return lbl, dn.astype(np.float64) * 0.5

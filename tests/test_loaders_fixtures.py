@@ -12,7 +12,7 @@ import pytest
 import rasterio
 from conftest import REALDATA
 from hdabench.loaders.product import inspect, open_product, read_physical
-from pds_fixtures import hirise_dteec, hirise_edr_suffix, hirise_rdr_jp2, lroc_nac_dtm_geotiff
+from pds_fixtures import hirise_dteec, hirise_edr_suffix, hirise_rdr_jp2, lola_ldem, lroc_nac_dtm_geotiff
 
 from hdabench.cli import main
 from hdabench.errors import InputError
@@ -110,3 +110,16 @@ def test_lroc_nac_dtm_geotiff(tmp_path, capsys):
     assert d["nodata_fraction"] == pytest.approx(25 / 48**2)
     assert d["min"] == pytest.approx(np.nanmin(z)) and d["max"] == pytest.approx(np.nanmax(z))
     assert d["center_lon_deg"] == pytest.approx(23.47, abs=1e-9)  # the grid is centred on x = 0
+
+
+def test_lola_ldem_pds3_detached_heights_not_radii(tmp_path):
+    lbl, h = lola_ldem(tmp_path)
+    with rasterio.open(lbl) as src:  # GDAL applies OFFSET = radius: radii, not heights
+        assert src.offsets[0] == 1737400.0 and src.scales[0] == 0.5
+        assert src.transform.c == pytest.approx(-math.pi * 1737400.0, rel=1e-6)  # global, 0-360 E
+    for path in (lbl, lbl.with_suffix(".IMG")):
+        info, v = _read(path)
+        assert (info.kind, info.body, info.product_id, info.instrument) == ("dem", "moon", "LDEM_1", "LOLA")
+        assert info.reference_m == 1737400.0 and info.gsd_m == pytest.approx(2 * math.pi * 1737400.0 / 360)
+        np.testing.assert_array_equal(v, h)
+        assert info.center_lon_deg == pytest.approx(180.0) and info.center_lat_deg == pytest.approx(0.0)
