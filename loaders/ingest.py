@@ -168,7 +168,7 @@ def _ingest(
             az = (
                 sun_azimuth_deg
                 if sun_azimuth_deg is not None
-                else (info.subsolar_azimuth_deg if info.subsolar_azimuth_deg is not None else 270.0)
+                else (info.sun_azimuth_deg if info.sun_azimuth_deg is not None else 270.0)
             )
             hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, product)}
             stem = Path(product).stem.lower().replace("_", "-").replace(".", "-")[:40]

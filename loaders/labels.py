@@ -2,7 +2,9 @@
 
 Each parser returns a flat dict of the metadata hdabench uses, with ``None`` where the
 label does not say: product_id, mission, instrument, target, map_scale_m, projection,
-incidence_deg, emission_deg, phase_deg, subsolar_azimuth_deg, and for ISIS3 cubes the
+incidence_deg, emission_deg, phase_deg, subsolar_azimuth_deg and north_azimuth_deg (both as
+the label gives them: PDS3 and ISIS measure these clockwise from the image's 3 o'clock
+direction, see :func:`hdabench.loaders.product.sun_azimuth_from_north`), and for ISIS3 cubes the
 pixel ``base``/``multiplier`` and the groups present.
 """
 
@@ -88,6 +90,7 @@ def parse_pds3(path: Path) -> dict[str, Any]:
         "emission_deg": _num(lab.get("EMISSION_ANGLE")),
         "phase_deg": _num(lab.get("PHASE_ANGLE")),
         "subsolar_azimuth_deg": _num(lab.get("SUB_SOLAR_AZIMUTH")) or _num(lab.get("SOLAR_AZIMUTH")),
+        "north_azimuth_deg": _num(lab.get("NORTH_AZIMUTH")),
         "scaling_factor": _num(image.get("SCALING_FACTOR")),
         "offset": _num(image.get("OFFSET")),
         "missing_constant": _num(image.get("MISSING_CONSTANT")),
@@ -144,6 +147,7 @@ def parse_isis3(path: Path) -> dict[str, Any]:
         "emission_deg": _num(inst.get("EmissionAngle")),
         "phase_deg": _num(inst.get("PhaseAngle")),
         "subsolar_azimuth_deg": _num(inst.get("SubSolarAzimuth")),
+        "north_azimuth_deg": _num(inst.get("NorthAzimuth")),
         "pixel_type": _text(pixels.get("Type")),
         "base": _num(pixels.get("Base")) or 0.0,
         "multiplier": _num(pixels.get("Multiplier")) or 1.0,

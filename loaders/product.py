@@ -67,6 +67,7 @@ class ProductInfo:
     quirks: tuple[str, ...]
     center_lat_deg: float | None = None
     center_lon_deg: float | None = None
+    sun_azimuth_deg: float | None = None  # clockwise from north on the ground
 
     def to_json(self) -> str:
         d = asdict(self)
@@ -173,8 +174,39 @@ def open_product(path: str | Path) -> tuple[rasterio.DatasetReader, ProductInfo,
         emission_deg=meta.get("emission_deg"), phase_deg=meta.get("phase_deg"),
         subsolar_azimuth_deg=meta.get("subsolar_azimuth_deg"), scale=phys.scale, offset=phys.offset,
         reference_m=phys.reference_m, quirks=tuple(applied), center_lat_deg=lat, center_lon_deg=lon,
+        sun_azimuth_deg=sun_azimuth_from_north(
+            meta.get("subsolar_azimuth_deg"), meta.get("north_azimuth_deg"), _north_up(src, crs)
+        ),
     )  # fmt: skip
     return src, info, phys
+
+
+def _north_up(src: rasterio.DatasetReader, crs: CRS | None) -> bool:
+    """A map-projected product with an unrotated grid (rows run north to south at its centre)."""
+    t = src.transform
+    return crs is not None and t.b == 0 and t.d == 0 and t.e < 0
+
+
+def sun_azimuth_from_north(
+    subsolar_azimuth_deg: float | None, north_azimuth_deg: float | None, north_up: bool
+) -> float | None:
+    """The sun's azimuth (deg, clockwise from north) from a label's SUB_SOLAR_AZIMUTH.
+
+    The PDS3 data dictionary defines SUB_SOLAR_AZIMUTH and NORTH_AZIMUTH as angles in the
+    image plane measured clockwise from the reference line running from the image centre
+    to the middle of the right edge (3 o'clock); ISIS camera azimuths use the same
+    reference. The sun's azimuth from north is therefore SUB_SOLAR_AZIMUTH - NORTH_AZIMUTH;
+    for a north-up map-projected product, north is at 12 o'clock, i.e. NORTH_AZIMUTH = 270.
+    None when the label has no sub-solar azimuth, or when north is unknown (a raw image
+    without NORTH_AZIMUTH).
+    """
+    if subsolar_azimuth_deg is None:
+        return None
+    if north_azimuth_deg is None:
+        if not north_up:
+            return None
+        north_azimuth_deg = 270.0
+    return (subsolar_azimuth_deg - north_azimuth_deg) % 360.0
 
 
 def _reopen_raw(src: rasterio.DatasetReader, raw: RawLayout, crs: CRS | None) -> rasterio.DatasetReader:
@@ -291,7 +323,8 @@ def format_info(info: ProductInfo) -> str:
     if any(v is not None for v in (info.incidence_deg, info.emission_deg, info.phase_deg)):
         lines.append(
             f"  sun/view: incidence {info.incidence_deg}, emission {info.emission_deg}, "
-            f"phase {info.phase_deg}, sub-solar azimuth {info.subsolar_azimuth_deg} (deg)"
+            f"phase {info.phase_deg}, sub-solar azimuth {info.subsolar_azimuth_deg} (label, from 3 o'clock)"
+            f" = sun azimuth {info.sun_azimuth_deg} from north (deg)"
         )
     lines += [f"  quirk {q}" for q in info.quirks]
     return "\n".join(lines)

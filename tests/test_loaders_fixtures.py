@@ -85,6 +85,8 @@ def test_hirise_rdr_jp2_label_scaling(tmp_path):
         assert not any(q.startswith("truncated") for q in info.quirks)
         np.testing.assert_allclose(v, iof, rtol=1e-12, equal_nan=True)
         assert (info.incidence_deg, info.subsolar_azimuth_deg) == (62.5, 201.25)
+        # PDS3 SUB_SOLAR_AZIMUTH runs clockwise from 3 o'clock; north-up map: north at 270
+        assert info.sun_azimuth_deg == pytest.approx(291.25)
     assert inspect(lbl).nodata_fraction == pytest.approx(2 / 64)
     jp2.unlink()
     with pytest.raises(InputError, match=r"RED\.LBL: COMPRESSED_FILE names ESP_011491_1760_RED\.JP2"):
@@ -123,3 +125,13 @@ def test_lola_ldem_pds3_detached_heights_not_radii(tmp_path):
         assert info.reference_m == 1737400.0 and info.gsd_m == pytest.approx(2 * math.pi * 1737400.0 / 360)
         np.testing.assert_array_equal(v, h)
         assert info.center_lon_deg == pytest.approx(180.0) and info.center_lat_deg == pytest.approx(0.0)
+
+
+def test_sun_azimuth_from_the_3_oclock_convention():
+    from hdabench.loaders.product import sun_azimuth_from_north
+
+    assert sun_azimuth_from_north(90.0, None, north_up=True) == 180.0  # 6 o'clock on a north-up map: south
+    assert sun_azimuth_from_north(0.0, None, north_up=True) == 90.0  # 3 o'clock: east
+    assert sun_azimuth_from_north(10.0, 100.0, north_up=False) == 270.0  # north at 100 deg in the image
+    assert sun_azimuth_from_north(10.0, None, north_up=False) is None  # raw image, north unknown
+    assert sun_azimuth_from_north(None, 100.0, north_up=True) is None
