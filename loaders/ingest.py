@@ -31,16 +31,24 @@ from typing import Any
 import numpy as np
 import rasterio
 from affine import Affine
-from hdabench.loaders.product import ProductInfo, lat_lon, open_product, read_physical
-from numpy.typing import NDArray
+from hdabench.loaders.product import lat_lon, open_product, read_physical
+from hdabench.loaders.tiling import (
+    DISTORTION_TOL,
+    Grid,
+    TileSpec,
+    grid_tiles,
+    product_grid,
+    read_tile,
+    scale_distortion,
+    true_spacing,
+    warp_tiles,
+)
 from rasterio.crs import CRS
 from rasterio.warp import Resampling, reproject, transform_bounds
 from rasterio.windows import Window, from_bounds
-from scipy.ndimage import gaussian_filter, map_coordinates
 
 from hdabench import __version__
 from hdabench.atomic import write_text_atomic
-from hdabench.crs import local_metric_crs
 from hdabench.errors import InputError, did_you_mean
 from hdabench.landers import get_lander
 from hdabench.render.photometry import reflectance
@@ -54,7 +62,6 @@ from hdabench.truth import compute_truth
 from hdabench.truth.compute import DEFINITION_VERSIONS
 
 GENERATOR = "hdabench.loaders.ingest"
-MARGIN_POSTS = 2  # source posts read beyond a tile for resampling
 CACHE_MB = 64  # GDAL block cache during an ingest
 
 
@@ -139,27 +146,16 @@ def _ingest(
         meta = json.loads((folder / "suite.json").read_text(encoding="utf-8"))
         if meta.get("generator") != GENERATOR:
             raise InputError(f"{folder} holds a built suite ({meta.get('name')}); choose another --out")
+    # every product is opened and planned before anything is written: a bad one fails the
+    # ingest with its own message and leaves the folder as it was
+    plans = [_plan(str(p), gsd_m, target_gsd_m, tc, tile, overlap) for p in products]
     scenes_dir = folder / "scenes"
     scenes_dir.mkdir(parents=True, exist_ok=True)
     entries: list[dict[str, Any]] = []
     skipped = 0
-    for n_product, product in enumerate(products):
-        src, info, phys = open_product(product)
+    for n_product, plan in enumerate(plans):
+        src, info, phys = open_product(plan.product)
         with src:
-            if info.kind != "dem" and (info.format != "raster" or info.dtype in ("uint8", "int8")):
-                # a label that says image, or 8-bit pixels, is no DEM; an unlabelled raster of
-                # heights (a GeoTIFF DEM of any name) is taken as the user says
-                raise InputError(f"{product}: is an {info.kind}, not a DEM; pass it with --image")
-            grid = _grid(src, info, product, gsd_m)
-            out_gsd = target_gsd_m or grid.gsd_m
-            if tc is not None and out_gsd > grid.gsd_m:
-                raise InputError(
-                    f"{product}: --augment needs --target-gsd finer than the DEM's {grid.gsd_m:g} m posts"
-                )
-            ratio = grid.gsd_m / out_gsd  # output pixels per source post
-            rows, cols = math.floor(src.height * ratio + 1e-9), math.floor(src.width * ratio + 1e-9)
-            if min(rows, cols) < 32:
-                raise InputError(f"{product}: only {rows} x {cols} px at {out_gsd:g} m; need 32 at least")
             elev = (
                 sun_elevation_deg
                 if sun_elevation_deg is not None
@@ -170,12 +166,10 @@ def _ingest(
                 if sun_azimuth_deg is not None
                 else (info.sun_azimuth_deg if info.sun_azimuth_deg is not None else 270.0)
             )
-            hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, product)}
-            stem = Path(product).stem.lower().replace("_", "-").replace(".", "-")[:40]
-            for k, win in enumerate(_tiles(rows, cols, tile, overlap)):
-                tr = grid.transform @ Affine.translation(win.col_off / ratio, win.row_off / ratio)
-                tr = tr @ Affine.scale(1.0 / ratio)
-                read = _read_tile(src, phys, grid, win, ratio, tr)
+            hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
+            stem = Path(plan.product).stem.lower().replace("_", "-").replace(".", "-")[:40]
+            for k, spec in enumerate(plan.tiles):
+                read = read_tile(src, phys, plan.grid, spec, plan.mode)
                 if float(np.mean(~np.isfinite(read))) > max_nodata:
                     skipped += 1
                     continue
@@ -183,39 +177,42 @@ def _ingest(
                 dem = read.astype(np.float32)
                 if tc is not None:
                     rng = np.random.default_rng([seed, n_product, k])
-                    terrain, ranges = augment_dem(read, out_gsd, grid.gsd_m, tc, rng)
+                    terrain, ranges = augment_dem(read, plan.out_gsd, plan.source_gsd, tc, rng)
                     dem, craters, rocks = terrain.dem_m, terrain.craters, terrain.rocks
                     aug = {
                         "terrain_class": tc.name, "crater_d_m": ranges.crater_d_m,
                         "rock_d_m": ranges.rock_d_m, "n_craters": len(craters.x), "n_rocks": len(rocks.x),
                     }  # fmt: skip
-                t = compute_truth(dem, out_gsd, prof, definition)
+                gsd = plan.out_gsd
+                t = compute_truth(dem, gsd, prof, definition)
                 filled = np.where(np.isfinite(dem), dem, np.nanmedian(dem)).astype(np.float64)
-                shadow = cast_shadows(filled, out_gsd, 90.0 - elev, az) & np.isfinite(dem)
+                shadow = cast_shadows(filled, gsd, 90.0 - elev, az) & np.isfinite(dem)
                 img = (
-                    _tile_image(image, tr, grid.crs, dem.shape)
+                    _tile_image(image, spec.transform, spec.crs, dem.shape)
                     if image
-                    else _render(filled, out_gsd, elev, az, shadow)
+                    else _render(filled, gsd, elev, az, shadow)
                 )
-                cx, cy = tr @ (win.width / 2.0, win.height / 2.0)
-                lat, lon = lat_lon(grid.crs, info.body, cx, cy) if grid.georeferenced else (None, None)
-                sid = f"{stem}-r{int(win.row_off):05d}-c{int(win.col_off):05d}"
+                cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
+                lat, lon = (
+                    lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
+                )
+                sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
                 params = {
-                    "source_sha256": hashes,
-                    "window": [_px(win.row_off / ratio), _px(win.col_off / ratio), _px(win.height / ratio),
-                               _px(win.width / ratio)],
-                    "source_gsd_m": grid.gsd_m, "center_lat_deg": lat, "center_lon_deg": lon,
+                    "source_sha256": hashes, "window": [_px(v) for v in spec.window], "tiling": plan.mode,
+                    "source_gsd_m": plan.source_gsd, "center_lat_deg": lat, "center_lon_deg": lon,
                     "image": str(image) if image else None, "augment": aug,
                 }  # fmt: skip
                 scene = Scene(
-                    id=sid, body=info.body or "moon", gsd_m=float(out_gsd), crs_wkt=grid.crs.to_wkt(),
-                    transform=tuple(tr)[:6], sun=Sun(90.0 - elev, az), image=img, lander=prof.name,
+                    id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
+                    transform=tuple(spec.transform)[:6], sun=Sun(90.0 - elev, az), image=img,
+                    lander=prof.name,
                     truth=TruthLayers(dem, t.slope_deg, t.roughness_m, shadow, t.valid, t.safe, prof.name,
                                       DEFINITION_VERSIONS[definition]),
                     craters=craters, rocks=rocks,
                     provenance=Provenance(
                         GENERATOR, __version__, seed if tc is not None else None,
-                        sources=tuple(s for s in (info.product_id, Path(product).name) if s), params=params,
+                        sources=tuple(s for s in (info.product_id, Path(plan.product).name) if s),
+                        params=params,
                     ),
                 )  # fmt: skip
                 d = write_scene(scene, scenes_dir)
@@ -264,58 +261,43 @@ def _source_files(src: Any, product: str | Path) -> list[str]:
     return files or [str(product)]
 
 
-def _grid(src: Any, info: ProductInfo, product: str | Path, gsd_m: float | None) -> _Grid:
-    """The metric grid of a product: its projected CRS, or a local frame with ``gsd_m``."""
-    crs = CRS.from_wkt(info.crs) if info.crs else None
-    if crs is not None and crs.is_projected and gsd_m is None and info.gsd_m:
-        return _Grid(crs, src.transform, float(info.gsd_m), True)
-    gsd = gsd_m or (info.gsd_m if crs is None else None)
-    if gsd is None:
-        raise InputError(f"{product}: pixel size in metres unknown (no metric CRS); pass --gsd METRES")
-    return _Grid(local_metric_crs(info.body or "moon", 0.0, 0.0), Affine(gsd, 0, 0, 0, -gsd, 0), gsd, False)
+@dataclass(frozen=True)
+class _Plan:
+    """How one product is tiled."""
+
+    product: str
+    grid: Grid
+    mode: str
+    out_gsd: float
+    source_gsd: float  # true ground spacing of the source posts (m)
+    tiles: list[TileSpec]
 
 
-def _read_tile(
-    src: Any, phys: Any, grid: _Grid, win: Window, ratio: float, tr: Affine
-) -> NDArray[np.float64]:
-    """The DEM (m, NaN = no data) on the tile grid: a direct windowed read at the source
-    posts, else the source window plus a margin resampled onto the tile grid."""
-    if ratio == 1.0:
-        return read_physical(src, phys, win)
-    c0 = max(math.floor(win.col_off / ratio) - MARGIN_POSTS, 0)
-    r0 = max(math.floor(win.row_off / ratio) - MARGIN_POSTS, 0)
-    c1 = min(math.ceil((win.col_off + win.width) / ratio) + MARGIN_POSTS, src.width)
-    r1 = min(math.ceil((win.row_off + win.height) / ratio) + MARGIN_POSTS, src.height)
-    arr = read_physical(src, phys, Window(c0, r0, c1 - c0, r1 - r0))
-    # centre of output pixel i in source post coordinates of the window read
-    rows = (win.row_off + np.arange(int(win.height)) + 0.5) / ratio - 0.5 - r0
-    cols = (win.col_off + np.arange(int(win.width)) + 0.5) / ratio - 0.5 - c0
-    return resample(arr, rows, cols, ratio)
-
-
-def resample(
-    arr: NDArray[np.float64], rows: NDArray[np.float64], cols: NDArray[np.float64], ratio: float
-) -> NDArray[np.float64]:
-    """``arr`` sampled at the grid ``rows`` x ``cols`` (fractional post coordinates).
-
-    Upsampling (``ratio`` > 1 output pixels per post) is a cubic B-spline
-    (scipy.ndimage.map_coordinates, order 3: exact on planes and quadratics away from the
-    edges); downsampling first low-passes with a Gaussian of sigma = 0.5 / ratio posts
-    (anti-aliasing), then interpolates linearly. A pixel is no data when any of the four
-    posts around it is; no-data posts are filled with the median before filtering so
-    they do not spread.
-    """
-    pad = 4  # odd reflection beyond the edges keeps planes exact up to the product's border
-    valid = np.pad(np.isfinite(arr), pad, mode="edge")
-    filled = np.where(np.isfinite(arr), arr, np.nanmedian(arr) if np.isfinite(arr).any() else 0.0)
-    filled = np.pad(filled, pad, mode="reflect", reflect_type="odd")
-    if ratio < 1.0:
-        filled = gaussian_filter(filled, 0.5 / ratio, mode="nearest")
-    rr, cc = np.meshgrid(rows + pad, cols + pad, indexing="ij")
-    out = map_coordinates(filled, [rr, cc], order=3 if ratio > 1.0 else 1, mode="nearest", prefilter=True)
-    hole = map_coordinates((~valid).astype(np.float64), [rr, cc], order=1, mode="nearest") > 1e-6
-    out[hole] = np.nan
-    return out
+def _plan(
+    product: str, gsd_m: float | None, target_gsd_m: float | None, tc: TerrainClass | None, tile: int,
+    overlap: int,
+) -> _Plan:  # fmt: skip
+    """Open a product, check it is a DEM, and lay its tiles (nothing is read but the label)."""
+    src, info, _ = open_product(product)
+    with src:
+        if info.kind != "dem" and (info.format != "raster" or info.dtype in ("uint8", "int8")):
+            # a label that says image, or 8-bit pixels, is no DEM; an unlabelled raster of
+            # heights (a GeoTIFF DEM of any name) is taken as the user says
+            raise InputError(f"{product}: is an {info.kind}, not a DEM; pass it with --image")
+        grid = product_grid(src, info, product, gsd_m)
+        warp = scale_distortion(src, grid) > DISTORTION_TOL
+        source_gsd = true_spacing(src, grid) if warp else grid.gsd_m
+        out_gsd = target_gsd_m or source_gsd
+        if tc is not None and out_gsd > source_gsd:
+            raise InputError(
+                f"{product}: --augment needs --target-gsd finer than the DEM's {source_gsd:g} m posts"
+            )
+        if warp:
+            return _Plan(
+                product, grid, "warp", out_gsd, source_gsd, warp_tiles(src, grid, out_gsd, tile, overlap)
+            )
+        mode = "native" if out_gsd == grid.gsd_m else "resample"
+        return _Plan(product, grid, mode, out_gsd, source_gsd, grid_tiles(src, grid, out_gsd, tile, overlap))
 
 
 def _render(dem: np.ndarray, gsd: float, elev: float, az: float, shadow: np.ndarray) -> np.ndarray:

@@ -31,10 +31,17 @@ def _attached(label: str, record_bytes: int, data: bytes) -> bytes:
 
 
 def hirise_dteec(
-    folder: Path, lines: int = 40, samples: int = 32, west: bool = False, center_lon: float = 326.85
+    folder: Path,
+    lines: int = 40,
+    samples: int = 32,
+    west: bool = False,
+    center_lon: float = 326.85,
+    center_lat: float = -28.8,
 ) -> tuple[Path, np.ndarray]:
     """HiRISE DTEEC-style DTM: attached PDS3 label, PC_REAL heights (m) about the Mars
-    areoid, MISSING_CONSTANT = 16#FF7FFFFB# on the no-data border, equirectangular, 1 m."""
+    areoid, MISSING_CONSTANT = 16#FF7FFFFB# on the no-data border, equirectangular, 1 m,
+    at 28.8 S. ``center_lat`` is the projection's standard parallel (true scale there;
+    real DTEECs put it at or near the site)."""
     rng = np.random.default_rng(3)
     z = (-1500.0 + np.cumsum(rng.normal(0, 0.2, (lines, samples)), axis=1)).astype("<f4")
     z[:, :3] = HIRISE_NULL  # the ragged no-data edge of a stereo DTM
@@ -58,7 +65,7 @@ OBJECT = IMAGE_MAP_PROJECTION
   C_AXIS_RADIUS = {MARS_R_M / 1000} <KM>
   COORDINATE_SYSTEM_NAME = PLANETOCENTRIC
   POSITIVE_LONGITUDE_DIRECTION = {"WEST" if west else "EAST"}
-  CENTER_LATITUDE = 0.0 <DEG>
+  CENTER_LATITUDE = {center_lat} <DEG>
   CENTER_LONGITUDE = {center_lon} <DEG>
   LINE_FIRST_PIXEL = 1
   LINE_LAST_PIXEL = {lines}

@@ -98,3 +98,13 @@ def test_real_lola_cube_flows_through(tmp_path):
     assert len(meta["scenes"]) == 2 * 4
     s = read_scene(tmp_path / "s" / "scenes" / meta["scenes"][0]["id"])
     assert s.body == "moon" and np.nanmax(np.abs(s.truth.dem_m)) < 20000  # heights, not radii
+
+
+def test_a_bad_product_fails_before_anything_is_written(tmp_path):
+    dem, _ = _dem(tmp_path)
+    bad = tmp_path / "bad.lbl"
+    bad.write_bytes(b"PDS_VERSION_ID = PDS3\n\x00\xff garbage = = =\n")
+    out = tmp_path / "suite"
+    with pytest.raises(InputError, match=r"bad\.lbl"):
+        ingest([dem, bad], out, tile=200, log=lambda m: None)
+    assert not (out / "scenes").exists() and not (out / "suite.json").exists()

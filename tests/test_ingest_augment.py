@@ -145,3 +145,50 @@ def test_hirise_jp2_as_ortho_image(tmp_path):
     got = s.image[:63]
     assert np.corrcoef(got[1:-1, 1:-1].ravel(), ref[1:-1, 1:-1].ravel())[0, 1] > 0.99
     assert np.all(s.image[63] <= 0.05)  # the CORE_NULL lines are no data, not dark ground
+
+
+EQC_MOON = (
+    'PROJCS["EQUIRECTANGULAR MOON",GEOGCS["GCS_MOON",DATUM["D_MOON",SPHEROID["MOON",1737400,0]],'
+    'PRIMEM["Reference_Meridian",0],UNIT["degree",0.0174532925199433]],PROJECTION["Equirectangular"],'
+    'PARAMETER["standard_parallel_1",0],PARAMETER["central_meridian",0],PARAMETER["false_easting",0],'
+    'PARAMETER["false_northing",0],UNIT["metre",1]]'
+)
+
+
+def test_distorted_projection_is_warped_to_true_scale(tmp_path):
+    """An equirectangular map true at the equator, used at 60 N: one pixel spans 0.5 m east-west
+    on the ground for 1 m nominal. A plane of 4 deg in true metres must come out at 4 deg."""
+    from rasterio.crs import CRS
+    from rasterio.warp import transform
+
+    from hdabench.crs import local_metric_crs
+
+    crs = CRS.from_wkt(EQC_MOON)
+    n, y0 = 160, 1737400.0 * math.radians(60.0)
+    t = rasterio_affine(1.0, y0)
+    cols, rows = np.meshgrid(np.arange(n) + 0.5, np.arange(n) + 0.5)
+    xs, ys = t * (cols.ravel(), rows.ravel())
+    lon0, lat0 = transform(crs, CRS.from_user_input("IAU_2015:30100"), [n / 2.0], [y0 - n / 2.0])
+    e, nn = transform(crs, local_metric_crs("moon", lat0[0], lon0[0]), xs, ys)  # true ground metres
+    z = (np.tan(np.radians(SLOPE_DEG)) * (0.6 * np.asarray(e) + 0.8 * np.asarray(nn))).reshape(n, n)
+    dem = write_dem(tmp_path / "eqc60.tif", z.astype(np.float32), crs=crs, transform=t)
+    out = tmp_path / "s"
+    rep = ingest([dem], out, tile=64, definition="plane", log=lambda m: None)
+    _, scenes = _scenes(out)
+    s = scenes[0]
+    assert s.provenance.params["tiling"] == "warp" and s.gsd_m == pytest.approx(0.5, rel=1e-3)
+    assert len(rep.scenes) == 2 * 4  # 160 m north-south but 80 m east-west on the ground
+    for x in scenes:
+        v = x.truth.valid
+        assert v.mean() > 0.5
+        np.testing.assert_allclose(x.truth.slope_deg[v], SLOPE_DEG, atol=0.05)
+        assert abs(x.provenance.params["center_lat_deg"] - 60.0) < 0.01
+    # the nominal grid would have got the slope wrong: east-west gradients halved (3.4 deg)
+    naive = np.degrees(np.arctan(np.tan(np.radians(SLOPE_DEG)) * math.hypot(0.6 * 0.5, 0.8)))
+    assert abs(naive - SLOPE_DEG) > 0.5
+
+
+def rasterio_affine(gsd, top):
+    from affine import Affine
+
+    return Affine(gsd, 0, 0, 0, -gsd, top)

@@ -43,7 +43,7 @@ def test_hirise_dteec_float_dtm_with_missing_constant(tmp_path):
     assert any(q.startswith("longitude-domain-360") for q in info.quirks)
     with rasterio.open(path) as src:  # independent: equirectangular inverse by hand
         x, y = src.transform @ (16, 20)
-    lon = 326.85 + math.degrees(x / 3396190.0) - 360.0
+    lon = 326.85 + math.degrees(x / (3396190.0 * math.cos(math.radians(-28.8)))) - 360.0
     assert info.center_lon_deg == pytest.approx(lon, abs=1e-6)
     assert info.center_lat_deg == pytest.approx(math.degrees(y / 3396190.0), abs=1e-6)
 

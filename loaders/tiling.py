@@ -1,0 +1,251 @@
+"""Laying scene tiles over a product and reading one tile's DEM, with true ground scale.
+
+Three ways, chosen per product by :func:`tiling_mode`:
+
+* ``native``: the product's own posts (a metric projection with less than
+  ``DISTORTION_TOL`` scale error over the product): windowed reads, nothing resampled.
+* ``resample``: the same grid at another pixel size (``--target-gsd``): each tile's
+  source window plus a margin is resampled (:func:`resample`).
+* ``warp``: the projection's scale is not true over the product (equirectangular or
+  simple-cylindrical maps away from their standard parallel, where one pixel spans
+  cos(lat_ts)/cos(lat) of its nominal width east-west; geographic lon/lat grids; rotated
+  grids). Each tile is reprojected (rasterio.warp) into its own local stereographic frame
+  tangent at the tile centre (:func:`hdabench.crs.local_metric_crs`, conformal, scale
+  error < 1e-6 over a few km), so slopes and footprints are in true metres. Tiles are
+  ``tile`` px at the output GSD; their centres step by the true ground spacing of the
+  source, so neighbours share about ``overlap`` px; they keep ``MARGIN_POSTS`` inside the
+  product so that the cubic kernel never runs off it.
+
+Ground spacing is measured on the body sphere (haversine with the CRS's semi-major axis)
+between the map positions of neighbouring pixel edges.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from affine import Affine
+from hdabench.loaders.product import ProductInfo, read_physical
+from numpy.typing import NDArray
+from rasterio.crs import CRS
+from rasterio.warp import Resampling, reproject, transform, transform_bounds
+from rasterio.windows import Window, from_bounds
+from scipy.ndimage import gaussian_filter, map_coordinates
+
+from hdabench.crs import BODIES, local_metric_crs
+from hdabench.errors import InputError
+
+MARGIN_POSTS = 2  # source posts read beyond a tile for resampling
+DISTORTION_TOL = 0.01  # largest scale error (fraction) kept on the native grid
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A product's grid: CRS, transform of its posts, nominal post spacing (m)."""
+
+    crs: CRS
+    transform: Affine
+    gsd_m: float
+    georeferenced: bool
+    body: str
+
+
+@dataclass(frozen=True)
+class TileSpec:
+    """One scene tile: output grid (CRS, transform, shape) and the source window it covers."""
+
+    row: int  # source post offsets, for scene ids
+    col: int
+    crs: CRS
+    transform: Affine
+    shape: tuple[int, int]
+    window: tuple[float, float, float, float]  # row, col, height, width in source posts
+
+
+def product_grid(src: Any, info: ProductInfo, product: str, gsd_m: float | None) -> Grid:
+    """The grid of a product: its CRS (projected or geographic), or, for a product without
+    one or with ``gsd_m`` given, a local metric frame with posts of ``gsd_m``."""
+    body = info.body or "moon"
+    crs = CRS.from_wkt(info.crs) if info.crs else None
+    if crs is not None and gsd_m is None:
+        if crs.is_projected and info.gsd_m:
+            return Grid(crs, src.transform, float(info.gsd_m), True, body)
+        dx, dy = ground_spacing(crs, src.transform, body, src.width / 2.0, src.height / 2.0)
+        return Grid(crs, src.transform, min(dx, dy), True, body)
+    gsd = gsd_m or info.gsd_m
+    if gsd is None:
+        raise InputError(f"{product}: pixel size in metres unknown (no CRS, no map scale); pass --gsd METRES")
+    return Grid(local_metric_crs(body, 0.0, 0.0), Affine(gsd, 0, 0, 0, -gsd, 0), float(gsd), False, body)
+
+
+def _radius_m(crs: CRS, body: str) -> float:
+    m = re.search(r'(?:SPHEROID|ELLIPSOID)\["[^"]*",\s*([-+\d.eE]+)', crs.to_wkt())
+    return float(m.group(1)) if m else BODIES[body].radius_m
+
+
+def ground_spacing(crs: CRS, tr: Affine, body: str, col: float, row: float) -> tuple[float, float]:
+    """True ground distance (m) of one pixel step along a row and along a column at (col, row)."""
+    cols = [col - 0.5, col + 0.5, col, col]
+    rows = [row, row, row - 0.5, row + 0.5]
+    xs, ys = zip(*(tr @ (c, r) for c, r in zip(cols, rows, strict=True)), strict=True)
+    lon, lat = transform(crs, CRS.from_user_input(BODIES[body].geographic_code), list(xs), list(ys))
+    lon, lat = np.radians(lon), np.radians(lat)
+
+    def hav(i: int, j: int) -> float:
+        a = (np.sin((lat[j] - lat[i]) / 2) ** 2
+             + np.cos(lat[i]) * np.cos(lat[j]) * np.sin((lon[j] - lon[i]) / 2) ** 2)  # fmt: skip
+        return float(2 * _radius_m(crs, body) * np.arcsin(np.sqrt(min(a, 1.0))))
+
+    return hav(0, 1), hav(2, 3)
+
+
+def scale_distortion(src: Any, grid: Grid) -> float:
+    """Largest relative error of the nominal post spacing against the true ground spacing,
+    over the corners, edge midpoints and centre of the product (inf for a rotated or
+    geographic grid)."""
+    t = grid.transform
+    if not grid.georeferenced:
+        return 0.0
+    if t.b != 0 or t.d != 0 or not grid.crs.is_projected:
+        return math.inf
+    nominal_x, nominal_y = grid.gsd_m, grid.gsd_m * abs(t.e) / abs(t.a)
+    worst = 0.0
+    for fc in (0.0, 0.5, 1.0):
+        for fr in (0.0, 0.5, 1.0):
+            c = min(max(fc * src.width, 0.5), src.width - 0.5)
+            r = min(max(fr * src.height, 0.5), src.height - 0.5)
+            try:
+                dx, dy = ground_spacing(grid.crs, t, grid.body, c, r)
+            except Exception:  # a point PROJ cannot place (off the body): warp decides per tile
+                return math.inf
+            worst = max(worst, abs(dx / nominal_x - 1.0), abs(dy / nominal_y - 1.0))
+    return worst
+
+
+def true_spacing(src: Any, grid: Grid) -> float:
+    """The finer true ground spacing (m) of the source posts at the product centre."""
+    if not grid.georeferenced:
+        return grid.gsd_m
+    return min(ground_spacing(grid.crs, grid.transform, grid.body, src.width / 2.0, src.height / 2.0))
+
+
+def grid_tiles(src: Any, grid: Grid, out_gsd: float, tile: int, overlap: int) -> list[TileSpec]:
+    """Tiles on the product's own grid at ``out_gsd`` (modes ``native`` and ``resample``)."""
+    ratio = grid.gsd_m / out_gsd  # output pixels per source post
+    rows, cols = math.floor(src.height * ratio + 1e-9), math.floor(src.width * ratio + 1e-9)
+    if min(rows, cols) < 32:
+        raise InputError(f"{src.name}: only {rows} x {cols} px at {out_gsd:g} m; need 32 at least")
+    step = tile - overlap
+    starts_r = list(range(0, max(rows - tile, 0) + 1, step)) or [0]
+    starts_c = list(range(0, max(cols - tile, 0) + 1, step)) or [0]
+    out = []
+    for r in starts_r:
+        for c in starts_c:
+            h, w = min(tile, rows - r), min(tile, cols - c)
+            tr = grid.transform @ Affine.translation(c / ratio, r / ratio) @ Affine.scale(1.0 / ratio)
+            window = (r / ratio, c / ratio, h / ratio, w / ratio)
+            out.append(TileSpec(r, c, grid.crs, tr, (h, w), window))
+    return out
+
+
+def warp_tiles(src: Any, grid: Grid, out_gsd: float, tile: int, overlap: int) -> list[TileSpec]:
+    """Tiles in local stereographic frames at true scale (mode ``warp``)."""
+    step_m = (tile - overlap) * out_gsd
+    # tiles stay MARGIN_POSTS inside the product, so the resampling kernel never runs off it
+    m = float(MARGIN_POSTS)
+    H, W = src.height - m, src.width - m
+    out: list[TileSpec] = []
+    r = m
+    while r < H:
+        _, dy = ground_spacing(grid.crs, grid.transform, grid.body, src.width / 2.0, r + 0.5)
+        h_px = min(tile, math.floor((H - r) * dy / out_gsd))
+        if h_px < 32 or (out and h_px < tile):
+            break
+        src_h = h_px * out_gsd / dy
+        c = m
+        while c < W:
+            dx, _ = ground_spacing(grid.crs, grid.transform, grid.body, c + 0.5, r + src_h / 2)
+            w_px = min(tile, math.floor((W - c) * dx / out_gsd))
+            if w_px < 32 or (c > m and w_px < tile):
+                break
+            src_w = w_px * out_gsd / dx
+            x, y = grid.transform @ (c + src_w / 2.0, r + src_h / 2.0)
+            lon, lat = transform(grid.crs, CRS.from_user_input(BODIES[grid.body].geographic_code), [x], [y])
+            crs = local_metric_crs(grid.body, float(lat[0]), float(((lon[0] + 180.0) % 360.0) - 180.0))
+            tr = Affine(out_gsd, 0, -w_px * out_gsd / 2.0, 0, -out_gsd, h_px * out_gsd / 2.0)
+            out.append(TileSpec(int(r), int(c), crs, tr, (h_px, w_px), (r, c, src_h, src_w)))
+            c += step_m / dx
+        r += step_m / dy
+    if not out:
+        raise InputError(f"{src.name}: smaller than 32 px at {out_gsd:g} m; nothing to tile")
+    return out
+
+
+def read_tile(src: Any, phys: Any, grid: Grid, spec: TileSpec, mode: str) -> NDArray[np.float64]:
+    """The DEM (m, NaN = no data) on the tile's grid."""
+    r, c, h, w = spec.window
+    if mode == "native":
+        return read_physical(src, phys, Window(int(c), int(r), spec.shape[1], spec.shape[0]))
+    if mode == "resample":
+        ratio = spec.shape[0] / h
+        c0, r0 = max(math.floor(c) - MARGIN_POSTS, 0), max(math.floor(r) - MARGIN_POSTS, 0)
+        c1 = min(math.ceil(c + w) + MARGIN_POSTS, src.width)
+        r1 = min(math.ceil(r + h) + MARGIN_POSTS, src.height)
+        arr = read_physical(src, phys, Window(c0, r0, c1 - c0, r1 - r0))
+        # centre of output pixel i in source post coordinates of the window read
+        rows = np.asarray(r + (np.arange(spec.shape[0]) + 0.5) / ratio - 0.5 - r0, np.float64)
+        cols = np.asarray(c + (np.arange(spec.shape[1]) + 0.5) / ratio - 0.5 - c0, np.float64)
+        return resample(arr, rows, cols, ratio)
+    return _warp(src, phys, grid, spec)
+
+
+def _warp(src: Any, phys: Any, grid: Grid, spec: TileSpec) -> NDArray[np.float64]:
+    hh, ww = spec.shape
+    left, top = spec.transform @ (0, 0)
+    right, bottom = spec.transform @ (ww, hh)
+    bounds = transform_bounds(spec.crs, grid.crs, left, bottom, right, top, densify_pts=21)
+    win = from_bounds(*bounds, transform=grid.transform)
+    c0 = max(math.floor(min(win.col_off, win.col_off + win.width)) - MARGIN_POSTS, 0)
+    r0 = max(math.floor(min(win.row_off, win.row_off + win.height)) - MARGIN_POSTS, 0)
+    c1 = min(math.ceil(max(win.col_off, win.col_off + win.width)) + MARGIN_POSTS, src.width)
+    r1 = min(math.ceil(max(win.row_off, win.row_off + win.height)) + MARGIN_POSTS, src.height)
+    dst = np.full((hh, ww), np.nan, np.float64)
+    if c1 <= c0 or r1 <= r0:
+        return dst
+    arr = read_physical(src, phys, Window(c0, r0, c1 - c0, r1 - r0))
+    up = spec.window[2] < hh  # more output pixels than source posts: upsampling
+    reproject(
+        source=arr, destination=dst, src_transform=grid.transform @ Affine.translation(c0, r0),
+        src_crs=grid.crs, dst_transform=spec.transform, dst_crs=spec.crs, src_nodata=np.nan,
+        dst_nodata=np.nan, resampling=Resampling.cubic if up else Resampling.average,
+    )  # fmt: skip
+    return dst
+
+
+def resample(
+    arr: NDArray[np.float64], rows: NDArray[np.float64], cols: NDArray[np.float64], ratio: float
+) -> NDArray[np.float64]:
+    """``arr`` sampled at the grid ``rows`` x ``cols`` (fractional post coordinates).
+
+    Upsampling (``ratio`` > 1 output pixels per post) is a cubic B-spline
+    (scipy.ndimage.map_coordinates, order 3: exact on planes and quadratics away from the
+    edges); downsampling first low-passes with a Gaussian of sigma = 0.5 / ratio posts
+    (anti-aliasing), then interpolates linearly. A pixel is no data when any of the four
+    posts around it is; no-data posts are filled with the median before filtering so
+    they do not spread.
+    """
+    pad = 4  # odd reflection beyond the edges keeps planes exact up to the product's border
+    valid = np.pad(np.isfinite(arr), pad, mode="edge")
+    filled = np.where(np.isfinite(arr), arr, np.nanmedian(arr) if np.isfinite(arr).any() else 0.0)
+    filled = np.pad(filled, pad, mode="reflect", reflect_type="odd")
+    if ratio < 1.0:
+        filled = gaussian_filter(filled, 0.5 / ratio, mode="nearest")
+    rr, cc = np.meshgrid(rows + pad, cols + pad, indexing="ij")
+    out = map_coordinates(filled, [rr, cc], order=3 if ratio > 1.0 else 1, mode="nearest", prefilter=True)
+    hole = map_coordinates((~valid).astype(np.float64), [rr, cc], order=1, mode="nearest") > 1e-6
+    out[hole] = np.nan
+    return out
