@@ -152,7 +152,7 @@ def _ingest(
     scenes_dir = folder / "scenes"
     scenes_dir.mkdir(parents=True, exist_ok=True)
     entries: list[dict[str, Any]] = []
-    skipped = 0
+    skipped = resumed = 0
     for n_product, plan in enumerate(plans):
         src, info, phys = open_product(plan.product)
         with src:
@@ -168,7 +168,20 @@ def _ingest(
             )
             hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
             stem = Path(plan.product).stem.lower().replace("_", "-").replace(".", "-")[:40]
+            # what makes a scene: the same key and window on a rerun means it is already done
+            key = hashlib.sha256(json.dumps({
+                "version": __version__, "sources": hashes, "lander": prof.to_dict(), "definition": definition,
+                "tile": tile, "overlap": overlap, "target_gsd_m": target_gsd_m, "gsd_m": gsd_m,
+                "augment": augment, "seed": seed, "n_product": n_product, "elev": elev, "az": az,
+                "image": sha256_file(Path(image)) if image else None, "max_nodata": max_nodata,
+            }, sort_keys=True).encode()).hexdigest()  # fmt: skip
             for k, spec in enumerate(plan.tiles):
+                sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
+                done = _done_entry(scenes_dir / sid, key, spec, elev)
+                if done is not None:
+                    entries.append(done)
+                    resumed += 1
+                    continue
                 read = read_tile(src, phys, plan.grid, spec, plan.mode)
                 if float(np.mean(~np.isfinite(read))) > max_nodata:
                     skipped += 1
@@ -196,9 +209,9 @@ def _ingest(
                 lat, lon = (
                     lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
                 )
-                sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
                 params = {
-                    "source_sha256": hashes, "window": [_px(v) for v in spec.window], "tiling": plan.mode,
+                    "ingest_key": key, "source_sha256": hashes, "window": [_px(v) for v in spec.window],
+                    "tiling": plan.mode,
                     "source_gsd_m": plan.source_gsd, "center_lat_deg": lat, "center_lon_deg": lon,
                     "image": str(image) if image else None, "augment": aug,
                 }  # fmt: skip
@@ -216,15 +229,7 @@ def _ingest(
                     ),
                 )  # fmt: skip
                 d = write_scene(scene, scenes_dir)
-                entries.append(
-                    {
-                        "id": sid,
-                        "split": "test",
-                        "terrain": f"real+{tc.name}" if tc is not None else "real",
-                        "sun_elevation_deg": elev,
-                        "scene_sha256": hashlib.sha256((d / "scene.json").read_bytes()).hexdigest(),
-                    }
-                )
+                entries.append(_entry(d, "real" if tc is None else f"real+{tc.name}", elev))
     if not entries:
         raise InputError(f"no tile with at most {max_nodata:.0%} no-data in {', '.join(map(str, products))}")
     ids = [str(e["id"]) for e in entries]
@@ -246,13 +251,43 @@ def _ingest(
         "skipped_nodata_tiles": skipped,
     }
     write_text_atomic(folder / "suite.json", json.dumps(meta, indent=1))
-    log(f"{folder}: {len(entries)} scenes, {skipped} tiles skipped (no-data > {max_nodata:.0%})")
+    stale = sorted({p.name for p in scenes_dir.iterdir() if p.is_dir()} - set(ids))
+    log(
+        f"{folder}: {len(entries)} scenes ({resumed} already done), {skipped} tiles skipped "
+        f"(no-data > {max_nodata:.0%})"
+        + (f"; {len(stale)} scene folders from an earlier ingest are not in this suite" if stale else "")
+    )
     return IngestReport(folder, ids, skipped)
 
 
 def _px(v: float) -> float | int:
     """A window coordinate in source posts: an int when whole."""
     return round(v) if abs(v - round(v)) < 1e-9 else round(v, 6)
+
+
+def _entry(d: Path, terrain: str, elev: float) -> dict[str, Any]:
+    """The suite.json entry of a written scene folder."""
+    return {
+        "id": d.name,
+        "split": "test",
+        "terrain": terrain,
+        "sun_elevation_deg": elev,
+        "scene_sha256": hashlib.sha256((d / "scene.json").read_bytes()).hexdigest(),
+    }
+
+
+def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> dict[str, Any] | None:
+    """The entry of a scene an earlier run of the same ingest finished, else None (a scene
+    is written atomically, so one that exists is whole; its files are verified on read)."""
+    try:
+        meta = json.loads((d / "scene.json").read_text(encoding="utf-8"))
+        params = meta["provenance"]["params"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if params.get("ingest_key") != key or params.get("window") != [_px(v) for v in spec.window]:
+        return None
+    aug = params.get("augment")
+    return _entry(d, f"real+{aug['terrain_class']}" if isinstance(aug, dict) else "real", elev)
 
 
 def _source_files(src: Any, product: str | Path) -> list[str]:

@@ -108,3 +108,21 @@ def test_a_bad_product_fails_before_anything_is_written(tmp_path):
     with pytest.raises(InputError, match=r"bad\.lbl"):
         ingest([dem, bad], out, tile=200, log=lambda m: None)
     assert not (out / "scenes").exists() and not (out / "suite.json").exists()
+
+
+def test_rerun_resumes_and_changed_options_recompute(tmp_path):
+    dem, _ = _dem(tmp_path)
+    out = tmp_path / "suite"
+    msgs: list[str] = []
+    first = ingest([dem], out, tile=200, log=msgs.append)
+    sha = json.loads((out / "suite.json").read_text())["sha256"]
+    victim = out / "scenes" / first.scenes[1]
+    import shutil
+
+    shutil.rmtree(victim)  # as if the first run had been killed before this scene
+    again = ingest([dem], out, tile=200, log=msgs.append)
+    assert again.scenes == first.scenes and "(3 already done)" in msgs[-1]
+    assert json.loads((out / "suite.json").read_text())["sha256"] == sha  # the same suite
+    ingest([dem], out, tile=200, lander="alhat", log=msgs.append)  # another lander: all recomputed
+    assert "(0 already done)" in msgs[-1]
+    assert read_scene(out / "scenes" / first.scenes[0]).lander == "alhat"
