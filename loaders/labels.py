@@ -176,19 +176,43 @@ def parse_pds4(path: Path) -> dict[str, Any]:
         el = root.find(xpath, ns)
         return el.text.strip() if el is not None and el.text else None
 
+    disc = _pds4_discipline(root)
     return {
         "format": "PDS4",
         "product_id": find(".//pds:Identification_Area/pds:logical_identifier"),
         "mission": find(".//pds:Investigation_Area/pds:name"),
         "instrument": find(".//pds:Observing_System_Component[pds:type='Instrument']/pds:name"),
         "target": find(".//pds:Target_Identification/pds:name"),
-        "projection": None,
-        "map_scale_m": None,
-        "incidence_deg": None,
-        "emission_deg": None,
-        "phase_deg": None,
-        "subsolar_azimuth_deg": None,
+        "projection": _text(disc.get(("cart", "map_projection_name"), (None, None))[0]),
+        "map_scale_m": _pds4_metres(*disc.get(("cart", "pixel_resolution_x"), (None, None))),
+        "incidence_deg": _num(disc.get(("geom", "incidence_angle"), (None, None))[0]),
+        "emission_deg": _num(disc.get(("geom", "emission_angle"), (None, None))[0]),
+        "phase_deg": _num(disc.get(("geom", "phase_angle"), (None, None))[0]),
+        "subsolar_azimuth_deg": _num(disc.get(("geom", "subsolar_azimuth"), (None, None))[0]),
+        "north_azimuth_deg": _num(disc.get(("geom", "north_azimuth"), (None, None))[0]),
     }
+
+
+def _pds4_discipline(root: ET.Element) -> dict[tuple[str, str], tuple[str | None, str | None]]:
+    """First value (text, unit attribute) of each element of the PDS4 geometry (geom) and
+    cartography (cart) discipline dictionaries, keyed by (dictionary, local name)."""
+    out: dict[tuple[str, str], tuple[str | None, str | None]] = {}
+    for el in root.iter():
+        if not isinstance(el.tag, str) or not el.tag.startswith("{"):
+            continue
+        ns, local = el.tag[1:].split("}", 1)
+        for dic in ("geom", "cart"):
+            if ns.rstrip("/").split("/")[-2:-1] == [dic] and (dic, local) not in out and el.text:
+                out[(dic, local)] = (el.text.strip(), el.get("unit"))
+    return out
+
+
+def _pds4_metres(value: str | None, unit: str | None) -> float | None:
+    """A PDS4 pixel resolution (unit m/pixel or km/pixel) in metres."""
+    x = _num(value)
+    if x is None:
+        return None
+    return x * 1000.0 if (unit or "").lower().startswith("km") else x
 
 
 PDS3_SAMPLE_TYPES = frozenset(

@@ -74,6 +74,11 @@ def test_metadata_from_labels():
     assert -180 < ulcn.center_lon_deg <= 180 and -90 <= ulcn.center_lat_deg <= 90
     cas = inspect(REALDATA / SUB / "tgoCassis/tgocassis2isis/MY36_015782_024_0_PAN_cropped.xml")
     assert cas.instrument == "CaSSIS" and cas.gsd_m == pytest.approx(4.0)
+    # PDS4 geom/cart dictionaries: angles, map scale, azimuths from 3 o'clock (north at 270)
+    assert (cas.incidence_deg, cas.emission_deg) == (pytest.approx(25.4284257), pytest.approx(8.0711133))
+    assert cas.projection == "Equirectangular" and cas.phase_deg == pytest.approx(25.3758687)
+    # 10:11 local true solar time: the morning sun stands in the east
+    assert cas.sun_azimuth_deg == pytest.approx(359.379344 - 270.0)
 
 
 @needs_realdata
