@@ -120,6 +120,10 @@ def _build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     ig.add_argument("--seed", type=int, default=0, help="seed of the augmentation (default 0)")
     ig.add_argument("--definition", choices=("pads", "plane"), default="pads", help="truth definition")
+    ig.add_argument(
+        "--bbox", type=float, nargs=4, metavar=("W", "S", "E", "N"),
+        help="only this longitude/latitude box of each product (deg, east longitudes)",
+    )  # fmt: skip
     ig.add_argument("--tile", type=int, default=1024, help="tile size (px)")
     ig.add_argument("--overlap", type=int, default=0, help="pixels shared by neighbouring tiles")
     ig.add_argument("--lander", default="nova-c")
@@ -256,6 +260,7 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         target_gsd_m=args.target_gsd,
         augment=args.augment,
         seed=args.seed,
+        bbox=tuple(args.bbox) if args.bbox else None,
         log=(lambda m: None) if args.quiet else print,
     )
     return 0

@@ -36,6 +36,7 @@ from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
     TileSpec,
+    bbox_region,
     grid_tiles,
     product_grid,
     read_tile,
@@ -59,7 +60,7 @@ from hdabench.suites import MOON_CLASSES
 from hdabench.synth.augment import augment_dem
 from hdabench.synth.terrain import TerrainClass
 from hdabench.truth import compute_truth
-from hdabench.truth.compute import DEFINITION_VERSIONS
+from hdabench.truth.compute import DEFINITION_VERSIONS, footprint_grid
 
 GENERATOR = "hdabench.loaders.ingest"
 CACHE_MB = 64  # GDAL block cache during an ingest
@@ -115,14 +116,16 @@ def ingest(
     augment: str | None = None,
     seed: int = 0,
     log: Callable[[str], None] = print,
+    bbox: tuple[float, float, float, float] | None = None,
 ) -> IngestReport:
-    """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring)."""
+    """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring);
+    ``bbox`` (west, south, east, north; deg) limits it to part of each product."""
     # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
     # memory grows with the product. A few tiles' worth is all windowed reads need.
     with rasterio.Env(GDAL_CACHEMAX=CACHE_MB):
         return _ingest(
             products, Path(out), image, gsd_m, tile, overlap, lander, definition, sun_elevation_deg,
-            sun_azimuth_deg, max_nodata, target_gsd_m, augment, seed, log,
+            sun_azimuth_deg, max_nodata, target_gsd_m, augment, seed, log, bbox,
         )  # fmt: skip
 
 
@@ -130,7 +133,7 @@ def _ingest(
     products: list[str | Path], folder: Path, image: str | Path | None, gsd_m: float | None, tile: int,
     overlap: int, lander: str, definition: str, sun_elevation_deg: float | None,
     sun_azimuth_deg: float | None, max_nodata: float, target_gsd_m: float | None, augment: str | None,
-    seed: int, log: Callable[[str], None],
+    seed: int, log: Callable[[str], None], bbox: tuple[float, float, float, float] | None,
 ) -> IngestReport:  # fmt: skip
     if tile < 32:
         raise InputError(f"--tile must be at least 32 px, got {tile}")
@@ -148,11 +151,17 @@ def _ingest(
             raise InputError(f"{folder} holds a built suite ({meta.get('name')}); choose another --out")
     # every product is opened and planned before anything is written: a bad one fails the
     # ingest with its own message and leaves the folder as it was
-    plans = [_plan(str(p), gsd_m, target_gsd_m, tc, tile, overlap) for p in products]
+    plans = [_plan(str(p), gsd_m, target_gsd_m, tc, tile, overlap, bbox) for p in products]
+    for plan in plans:
+        try:
+            footprint_grid(prof, plan.out_gsd)
+        except InputError as err:
+            raise InputError(f"{plan.product}: {err} (use --target-gsd)") from None
     scenes_dir = folder / "scenes"
     scenes_dir.mkdir(parents=True, exist_ok=True)
     entries: list[dict[str, Any]] = []
     skipped = resumed = 0
+    stems: set[str] = set()
     for n_product, plan in enumerate(plans):
         src, info, phys = open_product(plan.product)
         with src:
@@ -168,12 +177,16 @@ def _ingest(
             )
             hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
             stem = Path(plan.product).stem.lower().replace("_", "-").replace(".", "-")[:40]
+            if stem in stems:  # two products of the same name: keep their scene ids apart
+                stem = f"{stem}-{n_product}"
+            stems.add(stem)
             # what makes a scene: the same key and window on a rerun means it is already done
             key = hashlib.sha256(json.dumps({
                 "version": __version__, "sources": hashes, "lander": prof.to_dict(), "definition": definition,
                 "tile": tile, "overlap": overlap, "target_gsd_m": target_gsd_m, "gsd_m": gsd_m,
                 "augment": augment, "seed": seed, "n_product": n_product, "elev": elev, "az": az,
                 "image": sha256_file(Path(image)) if image else None, "max_nodata": max_nodata,
+                "bbox": list(bbox) if bbox else None,
             }, sort_keys=True).encode()).hexdigest()  # fmt: skip
             for k, spec in enumerate(plan.tiles):
                 sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
@@ -310,7 +323,7 @@ class _Plan:
 
 def _plan(
     product: str, gsd_m: float | None, target_gsd_m: float | None, tc: TerrainClass | None, tile: int,
-    overlap: int,
+    overlap: int, bbox: tuple[float, float, float, float] | None,
 ) -> _Plan:  # fmt: skip
     """Open a product, check it is a DEM, and lay its tiles (nothing is read but the label)."""
     src, info, _ = open_product(product)
@@ -320,6 +333,7 @@ def _plan(
             # heights (a GeoTIFF DEM of any name) is taken as the user says
             raise InputError(f"{product}: is an {info.kind}, not a DEM; pass it with --image")
         grid = product_grid(src, info, product, gsd_m)
+        region = bbox_region(src, grid, bbox) if bbox else None
         warp = scale_distortion(src, grid) > DISTORTION_TOL
         source_gsd = true_spacing(src, grid) if warp else grid.gsd_m
         out_gsd = target_gsd_m or source_gsd
@@ -328,11 +342,11 @@ def _plan(
                 f"{product}: --augment needs --target-gsd finer than the DEM's {source_gsd:g} m posts"
             )
         if warp:
-            return _Plan(
-                product, grid, "warp", out_gsd, source_gsd, warp_tiles(src, grid, out_gsd, tile, overlap)
-            )
+            tiles = warp_tiles(src, grid, out_gsd, tile, overlap, region)
+            return _Plan(product, grid, "warp", out_gsd, source_gsd, tiles)
         mode = "native" if out_gsd == grid.gsd_m else "resample"
-        return _Plan(product, grid, mode, out_gsd, source_gsd, grid_tiles(src, grid, out_gsd, tile, overlap))
+        tiles = grid_tiles(src, grid, out_gsd, tile, overlap, region)
+        return _Plan(product, grid, mode, out_gsd, source_gsd, tiles)
 
 
 def _render(dem: np.ndarray, gsd: float, elev: float, az: float, shadow: np.ndarray) -> np.ndarray:

@@ -41,6 +41,51 @@ from hdabench.errors import InputError
 
 MARGIN_POSTS = 2  # source posts read beyond a tile for resampling
 DISTORTION_TOL = 0.01  # largest scale error (fraction) kept on the native grid
+MAX_TILES = 10_000  # more is a mistake (a global map at lander scale): ask for --bbox
+
+
+@dataclass(frozen=True)
+class Region:
+    """The part of a product to tile, in source posts (fractional: a box on the ground)."""
+
+    row: float
+    col: float
+    height: float
+    width: float
+
+
+def full_region(src: Any) -> Region:
+    """The whole product."""
+    return Region(0, 0, src.height, src.width)
+
+
+def bbox_region(src: Any, grid: Grid, bbox: tuple[float, float, float, float]) -> Region:
+    """The product posts inside a latitude/longitude box (west, south, east, north; deg,
+    planetocentric, east longitudes in either domain)."""
+    w, s, e, n = bbox
+    if not grid.georeferenced:
+        raise InputError(f"{src.name}: --bbox needs a georeferenced product (this one has no CRS)")
+    if not (-90 <= s < n <= 90 and w < e and e - w <= 360):
+        raise InputError(f"--bbox W S E N must have W < E and -90 <= S < N <= 90, got {list(bbox)}")
+    t = np.linspace(0.0, 1.0, 21)
+    lons = np.concatenate([w + (e - w) * t, np.full(21, e), e - (e - w) * t, np.full(21, w)])
+    lats = np.concatenate([np.full(21, s), s + (n - s) * t, np.full(21, n), n - (n - s) * t])
+    xs, ys = transform(CRS.from_user_input(BODIES[grid.body].geographic_code), grid.crs, lons, lats)
+    inv = ~grid.transform
+    cols, rows = zip(*(inv @ (x, y) for x, y in zip(xs, ys, strict=True)), strict=True)
+    c0, c1 = max(min(cols), 0.0), min(max(cols), float(src.width))
+    r0, r1 = max(min(rows), 0.0), min(max(rows), float(src.height))
+    if c1 <= c0 or r1 <= r0:
+        raise InputError(f"{src.name}: --bbox {list(bbox)} does not overlap the product")
+    return Region(r0, c0, r1 - r0, c1 - c0)
+
+
+def _check_count(src: Any, n: float, tile: int, out_gsd: float) -> None:
+    if n > MAX_TILES:
+        raise InputError(
+            f"{src.name}: {n:.0f} tiles of {tile} px at {out_gsd:g} m is more than {MAX_TILES}; "
+            "choose a region with --bbox W S E N, or a larger --tile or --target-gsd"
+        )
 
 
 @dataclass(frozen=True)
@@ -133,53 +178,74 @@ def true_spacing(src: Any, grid: Grid) -> float:
     return min(ground_spacing(grid.crs, grid.transform, grid.body, src.width / 2.0, src.height / 2.0))
 
 
-def grid_tiles(src: Any, grid: Grid, out_gsd: float, tile: int, overlap: int) -> list[TileSpec]:
+def grid_tiles(
+    src: Any, grid: Grid, out_gsd: float, tile: int, overlap: int, region: Region | None = None
+) -> list[TileSpec]:
     """Tiles on the product's own grid at ``out_gsd`` (modes ``native`` and ``resample``)."""
+    box = region or full_region(src)
+    r0, c0 = math.floor(box.row), math.floor(box.col)  # whole posts around the box
+    reg = Region(r0, c0, math.ceil(box.row + box.height) - r0, math.ceil(box.col + box.width) - c0)
     ratio = grid.gsd_m / out_gsd  # output pixels per source post
-    rows, cols = math.floor(src.height * ratio + 1e-9), math.floor(src.width * ratio + 1e-9)
+    rows, cols = math.floor(reg.height * ratio + 1e-9), math.floor(reg.width * ratio + 1e-9)
     if min(rows, cols) < 32:
         raise InputError(f"{src.name}: only {rows} x {cols} px at {out_gsd:g} m; need 32 at least")
     step = tile - overlap
+    _check_count(src, math.ceil(rows / step) * math.ceil(cols / step), tile, out_gsd)
     starts_r = list(range(0, max(rows - tile, 0) + 1, step)) or [0]
     starts_c = list(range(0, max(cols - tile, 0) + 1, step)) or [0]
     out = []
     for r in starts_r:
         for c in starts_c:
             h, w = min(tile, rows - r), min(tile, cols - c)
-            tr = grid.transform @ Affine.translation(c / ratio, r / ratio) @ Affine.scale(1.0 / ratio)
-            window = (r / ratio, c / ratio, h / ratio, w / ratio)
-            out.append(TileSpec(r, c, grid.crs, tr, (h, w), window))
+            r_src, c_src = reg.row + r / ratio, reg.col + c / ratio
+            tr = grid.transform @ Affine.translation(c_src, r_src) @ Affine.scale(1.0 / ratio)
+            window = (r_src, c_src, h / ratio, w / ratio)
+            out.append(TileSpec(round(r_src * ratio), round(c_src * ratio), grid.crs, tr, (h, w), window))
     return out
 
 
-def warp_tiles(src: Any, grid: Grid, out_gsd: float, tile: int, overlap: int) -> list[TileSpec]:
+def warp_tiles(
+    src: Any, grid: Grid, out_gsd: float, tile: int, overlap: int, region: Region | None = None
+) -> list[TileSpec]:
     """Tiles in local stereographic frames at true scale (mode ``warp``)."""
+    reg = region or full_region(src)
     step_m = (tile - overlap) * out_gsd
+    dx0, dy0 = ground_spacing(
+        grid.crs, grid.transform, grid.body, reg.col + reg.width / 2, reg.row + reg.height / 2
+    )
+    _check_count(src, (reg.height * dy0 / step_m + 1) * (reg.width * dx0 / step_m + 1), tile, out_gsd)
     # tiles stay MARGIN_POSTS inside the product, so the resampling kernel never runs off it
     m = float(MARGIN_POSTS)
-    H, W = src.height - m, src.width - m
+    H, W = min(reg.row + reg.height, src.height - m), min(reg.col + reg.width, src.width - m)
+    c_start = max(float(reg.col), m)
     out: list[TileSpec] = []
-    r = m
+    r = max(float(reg.row), m)
+    band = 0
     while r < H:
-        _, dy = ground_spacing(grid.crs, grid.transform, grid.body, src.width / 2.0, r + 0.5)
+        _, dy = ground_spacing(grid.crs, grid.transform, grid.body, reg.col + reg.width / 2.0, r + 0.5)
         h_px = min(tile, math.floor((H - r) * dy / out_gsd))
         if h_px < 32 or (out and h_px < tile):
             break
         src_h = h_px * out_gsd / dy
-        c = m
+        c = c_start
+        k = 0
         while c < W:
             dx, _ = ground_spacing(grid.crs, grid.transform, grid.body, c + 0.5, r + src_h / 2)
             w_px = min(tile, math.floor((W - c) * dx / out_gsd))
-            if w_px < 32 or (c > m and w_px < tile):
+            if w_px < 32 or (c > c_start and w_px < tile):
                 break
             src_w = w_px * out_gsd / dx
             x, y = grid.transform @ (c + src_w / 2.0, r + src_h / 2.0)
             lon, lat = transform(grid.crs, CRS.from_user_input(BODIES[grid.body].geographic_code), [x], [y])
             crs = local_metric_crs(grid.body, float(lat[0]), float(((lon[0] + 180.0) % 360.0) - 180.0))
             tr = Affine(out_gsd, 0, -w_px * out_gsd / 2.0, 0, -out_gsd, h_px * out_gsd / 2.0)
-            out.append(TileSpec(int(r), int(c), crs, tr, (h_px, w_px), (r, c, src_h, src_w)))
+            # ids: output-pixel offsets of the tile from the region's corner (unique per product)
+            step_px = tile - overlap
+            out.append(TileSpec(band * step_px, k * step_px, crs, tr, (h_px, w_px), (r, c, src_h, src_w)))
             c += step_m / dx
+            k += 1
         r += step_m / dy
+        band += 1
     if not out:
         raise InputError(f"{src.name}: smaller than 32 px at {out_gsd:g} m; nothing to tile")
     return out

@@ -192,3 +192,40 @@ def rasterio_affine(gsd, top):
     from affine import Affine
 
     return Affine(gsd, 0, 0, 0, -gsd, top)
+
+
+def _eqc60_dem(tmp_path, n=160):
+    from rasterio.crs import CRS
+
+    z = np.zeros((n, n), np.float32)
+    return write_dem(tmp_path / "eqc60.tif", z, crs=CRS.from_wkt(EQC_MOON),
+                     transform=rasterio_affine(1.0, 1737400.0 * math.radians(60.0)))  # fmt: skip
+
+
+def test_bbox_limits_the_ingest_to_a_lat_lon_box(tmp_path):
+    dem = _eqc60_dem(tmp_path)
+    info = inspect(dem)
+    lat, lon = info.center_lat_deg, info.center_lon_deg
+    half = math.degrees(20.0 / 1737400.0)  # ~20 m north-south
+    box = (lon - 2 * half, lat - half, lon + 2 * half, lat + half)  # 40 x 40 m on the ground
+    rep = ingest([dem], tmp_path / "s", tile=32, definition="plane", bbox=box, log=lambda m: None)
+    _, scenes = _scenes(tmp_path / "s")
+    assert 0 < len(rep.scenes) < 8
+    for s in scenes:
+        p = s.provenance.params
+        assert box[1] <= p["center_lat_deg"] <= box[3] and box[0] <= p["center_lon_deg"] <= box[2]
+    with pytest.raises(InputError, match="does not overlap"):
+        ingest([dem], tmp_path / "t", tile=32, bbox=(lon + 10, lat, lon + 11, lat + 1), log=lambda m: None)
+    with pytest.raises(InputError, match="W < E"):
+        ingest([dem], tmp_path / "t", tile=32, bbox=(lon, lat, lon - 1, lat + 1), log=lambda m: None)
+
+
+def test_too_many_tiles_and_same_named_products(tmp_path):
+    dem = _plane_dem(tmp_path)
+    with pytest.raises(InputError, match=r"more than 10000; choose a region with --bbox"):
+        ingest([dem], tmp_path / "s", tile=32, target_gsd_m=0.005, log=lambda m: None)
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    a, b = _plane_dem(tmp_path / "a"), _plane_dem(tmp_path / "b")
+    rep = ingest([a, b], tmp_path / "two", tile=64, definition="plane", log=lambda m: None)
+    assert len(rep.scenes) == len(set(rep.scenes)) == 2
