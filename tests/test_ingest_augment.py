@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from affine import Affine
 from conftest import write_dem
 from hdabench.loaders.ingest import ingest, terrain_class
 from hdabench.loaders.product import inspect
@@ -27,7 +28,8 @@ SLOPE_DEG = 4.0
 def _plane_dem(tmp_path, n=64, gsd=1.0):
     yy, xx = np.mgrid[0:n, 0:n] * gsd
     z = (np.tan(np.radians(SLOPE_DEG)) * (0.6 * xx + 0.8 * yy)).astype(np.float32)  # downhill azimuth fixed
-    return write_dem(tmp_path / "plane.tif", z, gsd=gsd)
+    # an origin away from (0, 0): GDAL drops a geotransform equal to the (flipped) identity
+    return write_dem(tmp_path / "plane.tif", z, gsd=gsd, transform=Affine(gsd, 0, 500.0, 0, -gsd, 800.0))
 
 
 def _scenes(folder):
@@ -137,7 +139,7 @@ def test_hirise_jp2_as_ortho_image(tmp_path):
         t = src.transform
     # a DEM on the same ground at 2x the image pixel, in the image's CRS
     dem = write_dem(tmp_path / "dem.tif", np.zeros((64, 48), np.float32), crs=CRS.from_wkt(info.crs),
-                    transform=t * t.scale(2.0))  # fmt: skip
+                    transform=t @ Affine.scale(2.0))  # fmt: skip
     rep = ingest([dem], tmp_path / "s", image=jp2, tile=64, sun_elevation_deg=30, log=lambda m: None)
     s = read_scene(tmp_path / "s" / "scenes" / rep.scenes[0])
     assert s.image.shape == (64, 48)
@@ -167,7 +169,7 @@ def test_distorted_projection_is_warped_to_true_scale(tmp_path):
     n, y0 = 160, 1737400.0 * math.radians(60.0)
     t = rasterio_affine(1.0, y0)
     cols, rows = np.meshgrid(np.arange(n) + 0.5, np.arange(n) + 0.5)
-    xs, ys = t * (cols.ravel(), rows.ravel())
+    xs, ys = t @ (cols.ravel(), rows.ravel())
     lon0, lat0 = transform(crs, CRS.from_user_input("IAU_2015:30100"), [n / 2.0], [y0 - n / 2.0])
     e, nn = transform(crs, local_metric_crs("moon", lat0[0], lon0[0]), xs, ys)  # true ground metres
     z = (np.tan(np.radians(SLOPE_DEG)) * (0.6 * np.asarray(e) + 0.8 * np.asarray(nn))).reshape(n, n)
