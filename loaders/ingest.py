@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import rasterio
 from affine import Affine
-from hdabench.loaders.product import lat_lon, open_product, read_physical
+from hdabench.loaders.product import ProductInfo, lat_lon, open_product, read_physical
 from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
@@ -152,6 +152,7 @@ def _ingest(
     # every product is opened and planned before anything is written: a bad one fails the
     # ingest with its own message and leaves the folder as it was
     plans = [_plan(str(p), gsd_m, target_gsd_m, tc, tile, overlap, bbox) for p in products]
+    image_info = _image_info(image) if image else None
     for plan in plans:
         try:
             footprint_grid(prof, plan.out_gsd)
@@ -165,16 +166,7 @@ def _ingest(
     for n_product, plan in enumerate(plans):
         src, info, phys = open_product(plan.product)
         with src:
-            elev = (
-                sun_elevation_deg
-                if sun_elevation_deg is not None
-                else (90.0 - info.incidence_deg if info.incidence_deg is not None else 10.0)
-            )
-            az = (
-                sun_azimuth_deg
-                if sun_azimuth_deg is not None
-                else (info.sun_azimuth_deg if info.sun_azimuth_deg is not None else 270.0)
-            )
+            elev, az, sun_source = _sun(info, image_info, sun_elevation_deg, sun_azimuth_deg)
             hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
             stem = Path(plan.product).stem.lower().replace("_", "-").replace(".", "-")[:40]
             if stem in stems:  # two products of the same name: keep their scene ids apart
@@ -226,7 +218,7 @@ def _ingest(
                     "ingest_key": key, "source_sha256": hashes, "window": [_px(v) for v in spec.window],
                     "tiling": plan.mode,
                     "source_gsd_m": plan.source_gsd, "center_lat_deg": lat, "center_lon_deg": lon,
-                    "image": str(image) if image else None, "augment": aug,
+                    "image": str(image) if image else None, "augment": aug, "sun_source": sun_source,
                 }  # fmt: skip
                 scene = Scene(
                     id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
@@ -276,6 +268,35 @@ def _ingest(
 def _px(v: float) -> float | int:
     """A window coordinate in source posts: an int when whole."""
     return round(v) if abs(v - round(v)) < 1e-9 else round(v, 6)
+
+
+def _image_info(image: str | Path) -> ProductInfo:
+    """What the loaders make of the ortho image (checked before anything is written)."""
+    src, info, _ = open_product(image)
+    src.close()
+    if info.crs is None:
+        raise InputError(f"{image}: the ortho image has no CRS, so it cannot be placed on the DEM grid")
+    return info
+
+
+def _sun(
+    dem: ProductInfo, image: ProductInfo | None, elevation_deg: float | None, azimuth_deg: float | None
+) -> tuple[float, float, dict[str, str]]:
+    """Sun elevation and azimuth (deg from north) and where each came from: the options,
+    else the ortho image's label (the image shows that illumination, so its shadows must be
+    the truth's), else the DEM's label, else 10 deg elevation from the west."""
+    elev_from = az_from = "default"
+    elev, az = 10.0, 270.0
+    for name, info in (("dem label", dem), ("image label", image)):
+        if info is not None and info.incidence_deg is not None:
+            elev, elev_from = 90.0 - info.incidence_deg, name
+        if info is not None and info.sun_azimuth_deg is not None:
+            az, az_from = info.sun_azimuth_deg, name
+    if elevation_deg is not None:
+        elev, elev_from = elevation_deg, "option"
+    if azimuth_deg is not None:
+        az, az_from = azimuth_deg, "option"
+    return elev, az, {"elevation": elev_from, "azimuth": az_from}
 
 
 def _entry(d: Path, terrain: str, elev: float) -> dict[str, Any]:

@@ -147,6 +147,12 @@ def test_hirise_jp2_as_ortho_image(tmp_path):
     got = s.image[:63]
     assert np.corrcoef(got[1:-1, 1:-1].ravel(), ref[1:-1, 1:-1].ravel())[0, 1] > 0.99
     assert np.all(s.image[63] <= 0.05)  # the CORE_NULL lines are no data, not dark ground
+    # the image's illumination is the truth's: azimuth from its label, elevation as asked
+    assert s.sun.azimuth_deg == pytest.approx(291.25) and s.sun.incidence_deg == pytest.approx(60.0)
+    assert s.provenance.params["sun_source"] == {"elevation": "option", "azimuth": "image label"}
+    rep = ingest([dem], tmp_path / "t", image=jp2, tile=64, log=lambda m: None)
+    s = read_scene(tmp_path / "t" / "scenes" / rep.scenes[0])
+    assert s.sun.incidence_deg == pytest.approx(62.5)  # INCIDENCE_ANGLE of the image label
 
 
 EQC_MOON = (
