@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,27 +30,28 @@ from typing import Any
 import numpy as np
 import rasterio
 from affine import Affine
-from hdabench.loaders.product import ProductInfo, lat_lon, open_product, read_physical
+from hdabench.loaders.product import ProductInfo, lat_lon, open_product
 from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
     TileSpec,
     bbox_region,
     grid_tiles,
+    ortho_tile,
     product_grid,
     read_tile,
     scale_distortion,
     true_spacing,
     warp_tiles,
 )
+from numpy.typing import NDArray
 from rasterio.crs import CRS
-from rasterio.warp import Resampling, reproject, transform_bounds
-from rasterio.windows import Window, from_bounds
+from rasterio.windows import Window
 
 from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import InputError, did_you_mean
-from hdabench.landers import get_lander
+from hdabench.landers import LanderProfile, get_lander
 from hdabench.render.photometry import reflectance
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import FeatureTable, Provenance, Scene, Sun, TruthLayers
@@ -100,6 +100,36 @@ def terrain_class(name: str) -> TerrainClass:
     return by_name[name]
 
 
+@dataclass(frozen=True)
+class IngestOptions:
+    """Everything but the products that decides an ingest's scenes (see :func:`ingest`)."""
+
+    image: str | None
+    gsd_m: float | None
+    tile: int
+    overlap: int
+    lander: LanderProfile
+    definition: str
+    sun_elevation_deg: float | None
+    sun_azimuth_deg: float | None
+    max_nodata: float
+    target_gsd_m: float | None
+    terrain: TerrainClass | None
+    seed: int
+    bbox: tuple[float, float, float, float] | None
+
+    def key(self, sources: dict[str, str], n_product: int, sun: tuple[float, float]) -> str:
+        """What makes a product's scenes: a rerun with the same key finds them done."""
+        return hashlib.sha256(json.dumps({
+            "version": __version__, "sources": sources, "lander": self.lander.to_dict(),
+            "definition": self.definition, "tile": self.tile, "overlap": self.overlap,
+            "target_gsd_m": self.target_gsd_m, "gsd_m": self.gsd_m, "seed": self.seed,
+            "augment": self.terrain.name if self.terrain else None, "n_product": n_product, "sun": sun,
+            "image": sha256_file(Path(self.image)) if self.image else None, "max_nodata": self.max_nodata,
+            "bbox": list(self.bbox) if self.bbox else None,
+        }, sort_keys=True).encode()).hexdigest()  # fmt: skip
+
+
 def ingest(
     products: list[str | Path],
     out: str | Path,
@@ -120,21 +150,6 @@ def ingest(
 ) -> IngestReport:
     """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring);
     ``bbox`` (west, south, east, north; deg) limits it to part of each product."""
-    # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
-    # memory grows with the product. A few tiles' worth is all windowed reads need.
-    with rasterio.Env(GDAL_CACHEMAX=CACHE_MB):
-        return _ingest(
-            products, Path(out), image, gsd_m, tile, overlap, lander, definition, sun_elevation_deg,
-            sun_azimuth_deg, max_nodata, target_gsd_m, augment, seed, log, bbox,
-        )  # fmt: skip
-
-
-def _ingest(
-    products: list[str | Path], folder: Path, image: str | Path | None, gsd_m: float | None, tile: int,
-    overlap: int, lander: str, definition: str, sun_elevation_deg: float | None,
-    sun_azimuth_deg: float | None, max_nodata: float, target_gsd_m: float | None, augment: str | None,
-    seed: int, log: Callable[[str], None], bbox: tuple[float, float, float, float] | None,
-) -> IngestReport:  # fmt: skip
     if tile < 32:
         raise InputError(f"--tile must be at least 32 px, got {tile}")
     if not 0 <= overlap < tile:
@@ -143,100 +158,44 @@ def _ingest(
         raise InputError(f"max no-data fraction must be in [0, 1), got {max_nodata}")
     if target_gsd_m is not None and not target_gsd_m > 0:
         raise InputError(f"--target-gsd must be > 0 m, got {target_gsd_m}")
-    tc = terrain_class(augment) if augment else None
-    prof = get_lander(lander)
+    opts = IngestOptions(
+        str(image) if image else None, gsd_m, tile, overlap, get_lander(lander), definition,
+        sun_elevation_deg, sun_azimuth_deg, max_nodata, target_gsd_m,
+        terrain_class(augment) if augment else None, seed, bbox,
+    )  # fmt: skip
+    # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
+    # memory grows with the product. A few tiles' worth is all windowed reads need.
+    with rasterio.Env(GDAL_CACHEMAX=CACHE_MB):
+        return _ingest([str(p) for p in products], Path(out), opts, log)
+
+
+def _ingest(
+    products: list[str], folder: Path, opts: IngestOptions, log: Callable[[str], None]
+) -> IngestReport:
     if (folder / "suite.json").exists():
         meta = json.loads((folder / "suite.json").read_text(encoding="utf-8"))
         if meta.get("generator") != GENERATOR:
             raise InputError(f"{folder} holds a built suite ({meta.get('name')}); choose another --out")
     # every product is opened and planned before anything is written: a bad one fails the
     # ingest with its own message and leaves the folder as it was
-    plans = [_plan(str(p), gsd_m, target_gsd_m, tc, tile, overlap, bbox) for p in products]
-    image_info = _image_info(image) if image else None
-    for plan in plans:
-        try:
-            footprint_grid(prof, plan.out_gsd)
-        except InputError as err:
-            raise InputError(f"{plan.product}: {err} (use --target-gsd)") from None
+    plans = [_plan(p, opts) for p in products]
+    image_info = _image_info(opts.image) if opts.image else None
     scenes_dir = folder / "scenes"
     scenes_dir.mkdir(parents=True, exist_ok=True)
     entries: list[dict[str, Any]] = []
     skipped = resumed = 0
     stems: set[str] = set()
     for n_product, plan in enumerate(plans):
-        src, info, phys = open_product(plan.product)
-        with src:
-            elev, az, sun_source = _sun(info, image_info, sun_elevation_deg, sun_azimuth_deg)
-            hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
-            stem = Path(plan.product).stem.lower().replace("_", "-").replace(".", "-")[:40]
-            if stem in stems:  # two products of the same name: keep their scene ids apart
-                stem = f"{stem}-{n_product}"
-            stems.add(stem)
-            # what makes a scene: the same key and window on a rerun means it is already done
-            key = hashlib.sha256(json.dumps({
-                "version": __version__, "sources": hashes, "lander": prof.to_dict(), "definition": definition,
-                "tile": tile, "overlap": overlap, "target_gsd_m": target_gsd_m, "gsd_m": gsd_m,
-                "augment": augment, "seed": seed, "n_product": n_product, "elev": elev, "az": az,
-                "image": sha256_file(Path(image)) if image else None, "max_nodata": max_nodata,
-                "bbox": list(bbox) if bbox else None,
-            }, sort_keys=True).encode()).hexdigest()  # fmt: skip
-            for k, spec in enumerate(plan.tiles):
-                sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
-                done = _done_entry(scenes_dir / sid, key, spec, elev)
-                if done is not None:
-                    entries.append(done)
-                    resumed += 1
-                    continue
-                read = read_tile(src, phys, plan.grid, spec, plan.mode)
-                if float(np.mean(~np.isfinite(read))) > max_nodata:
-                    skipped += 1
-                    continue
-                craters, rocks, aug = FeatureTable.empty(), FeatureTable.empty(), None
-                dem = read.astype(np.float32)
-                if tc is not None:
-                    rng = np.random.default_rng([seed, n_product, k])
-                    terrain, ranges = augment_dem(read, plan.out_gsd, plan.source_gsd, tc, rng)
-                    dem, craters, rocks = terrain.dem_m, terrain.craters, terrain.rocks
-                    aug = {
-                        "terrain_class": tc.name, "crater_d_m": ranges.crater_d_m,
-                        "rock_d_m": ranges.rock_d_m, "n_craters": len(craters.x), "n_rocks": len(rocks.x),
-                    }  # fmt: skip
-                gsd = plan.out_gsd
-                t = compute_truth(dem, gsd, prof, definition)
-                filled = np.where(np.isfinite(dem), dem, np.nanmedian(dem)).astype(np.float64)
-                shadow = cast_shadows(filled, gsd, 90.0 - elev, az) & np.isfinite(dem)
-                img = (
-                    _tile_image(image, spec.transform, spec.crs, dem.shape)
-                    if image
-                    else _render(filled, gsd, elev, az, shadow)
-                )
-                cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
-                lat, lon = (
-                    lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
-                )
-                params = {
-                    "ingest_key": key, "source_sha256": hashes, "window": [_px(v) for v in spec.window],
-                    "tiling": plan.mode,
-                    "source_gsd_m": plan.source_gsd, "center_lat_deg": lat, "center_lon_deg": lon,
-                    "image": str(image) if image else None, "augment": aug, "sun_source": sun_source,
-                }  # fmt: skip
-                scene = Scene(
-                    id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
-                    transform=tuple(spec.transform)[:6], sun=Sun(90.0 - elev, az), image=img,
-                    lander=prof.name,
-                    truth=TruthLayers(dem, t.slope_deg, t.roughness_m, shadow, t.valid, t.safe, prof.name,
-                                      DEFINITION_VERSIONS[definition]),
-                    craters=craters, rocks=rocks,
-                    provenance=Provenance(
-                        GENERATOR, __version__, seed if tc is not None else None,
-                        sources=tuple(s for s in (info.product_id, Path(plan.product).name) if s),
-                        params=params,
-                    ),
-                )  # fmt: skip
-                d = write_scene(scene, scenes_dir)
-                entries.append(_entry(d, "real" if tc is None else f"real+{tc.name}", elev))
+        stem = Path(plan.product).stem.lower().replace("_", "-").replace(".", "-")[:40]
+        if stem in stems:  # two products of the same name: keep their scene ids apart
+            stem = f"{stem}-{n_product}"
+        stems.add(stem)
+        got, n_skipped, n_resumed = _product_scenes(plan, n_product, stem, opts, image_info, scenes_dir)
+        entries += got
+        skipped += n_skipped
+        resumed += n_resumed
     if not entries:
-        raise InputError(f"no tile with at most {max_nodata:.0%} no-data in {', '.join(map(str, products))}")
+        raise InputError(f"no tile with at most {opts.max_nodata:.0%} no-data in {', '.join(products)}")
     ids = [str(e["id"]) for e in entries]
     digest = hashlib.sha256("".join(str(e["scene_sha256"]) for e in entries).encode()).hexdigest()
     meta = {
@@ -244,11 +203,11 @@ def _ingest(
         "name": f"ingest-{Path(products[0]).stem.lower()}",
         "generator": GENERATOR,
         "generator_version": __version__,
-        "seed": seed if tc is not None else None,
-        "lander": prof.name,
-        "truth_definition": definition,
-        "target_gsd_m": target_gsd_m,
-        "augment": tc.name if tc is not None else None,
+        "seed": opts.seed if opts.terrain is not None else None,
+        "lander": opts.lander.name,
+        "truth_definition": opts.definition,
+        "target_gsd_m": opts.target_gsd_m,
+        "augment": opts.terrain.name if opts.terrain is not None else None,
         "complete": True,
         "scenes": entries,
         "splits": {"train": [], "val": [], "test": ids},
@@ -259,10 +218,86 @@ def _ingest(
     stale = sorted({p.name for p in scenes_dir.iterdir() if p.is_dir()} - set(ids))
     log(
         f"{folder}: {len(entries)} scenes ({resumed} already done), {skipped} tiles skipped "
-        f"(no-data > {max_nodata:.0%})"
+        f"(no-data > {opts.max_nodata:.0%})"
         + (f"; {len(stale)} scene folders from an earlier ingest are not in this suite" if stale else "")
     )
     return IngestReport(folder, ids, skipped)
+
+
+def _product_scenes(
+    plan: _Plan, n_product: int, stem: str, opts: IngestOptions, image_info: ProductInfo | None,
+    scenes_dir: Path,
+) -> tuple[list[dict[str, Any]], int, int]:  # fmt: skip
+    """Write the scenes of one product; returns their suite entries and the counts of
+    no-data tiles skipped and of scenes an earlier run had already made."""
+    entries: list[dict[str, Any]] = []
+    skipped = resumed = 0
+    src, info, phys = open_product(plan.product)
+    with src:
+        elev, az, sun_source = _sun(info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
+        hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
+        key = opts.key(hashes, n_product, (elev, az))
+        terrain = "real" if opts.terrain is None else f"real+{opts.terrain.name}"
+        for k, spec in enumerate(plan.tiles):
+            sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
+            done = _done_entry(scenes_dir / sid, key, spec, elev)
+            if done is not None:
+                entries.append(done)
+                resumed += 1
+                continue
+            dem = read_tile(src, phys, plan.grid, spec, plan.mode)
+            if float(np.mean(~np.isfinite(dem))) > opts.max_nodata:
+                skipped += 1
+                continue
+            params = {
+                "ingest_key": key, "source_sha256": hashes, "window": [_px(v) for v in spec.window],
+                "tiling": plan.mode, "source_gsd_m": plan.source_gsd, "image": opts.image,
+                "sun_source": sun_source,
+            }  # fmt: skip
+            sources = tuple(s for s in (info.product_id, Path(plan.product).name) if s)
+            rng = np.random.default_rng([opts.seed, n_product, k])
+            scene = _tile_scene(sid, dem, spec, plan, opts, (elev, az), sources, params, rng)
+            entries.append(_entry(write_scene(scene, scenes_dir), terrain, elev))
+    return entries, skipped, resumed
+
+
+def _tile_scene(
+    sid: str, read: NDArray[np.float64], spec: TileSpec, plan: _Plan, opts: IngestOptions,
+    sun: tuple[float, float], sources: tuple[str, ...], params: dict[str, Any], rng: np.random.Generator,
+) -> Scene:  # fmt: skip
+    """One tile's scene: augmented DEM and labels, truth, cast shadow, image, position."""
+    elev, az = sun
+    gsd = plan.out_gsd
+    craters, rocks, aug = FeatureTable.empty(), FeatureTable.empty(), None
+    dem = read.astype(np.float32)
+    if opts.terrain is not None:
+        terrain, ranges = augment_dem(read, gsd, plan.source_gsd, opts.terrain, rng)
+        dem, craters, rocks = terrain.dem_m, terrain.craters, terrain.rocks
+        aug = {
+            "terrain_class": opts.terrain.name, "crater_d_m": ranges.crater_d_m,
+            "rock_d_m": ranges.rock_d_m, "n_craters": len(craters.x), "n_rocks": len(rocks.x),
+        }  # fmt: skip
+    t = compute_truth(dem, gsd, opts.lander, opts.definition)
+    filled = np.where(np.isfinite(dem), dem, np.nanmedian(dem)).astype(np.float64)
+    shadow = cast_shadows(filled, gsd, 90.0 - elev, az) & np.isfinite(dem)
+    img = (
+        ortho_tile(opts.image, spec.transform, spec.crs, dem.shape)
+        if opts.image
+        else _render(filled, gsd, elev, az, shadow)
+    )
+    cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
+    lat, lon = lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
+    return Scene(
+        id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
+        transform=tuple(spec.transform)[:6], sun=Sun(90.0 - elev, az), image=img, lander=opts.lander.name,
+        truth=TruthLayers(dem, t.slope_deg, t.roughness_m, shadow, t.valid, t.safe, opts.lander.name,
+                          DEFINITION_VERSIONS[opts.definition]),
+        craters=craters, rocks=rocks,
+        provenance=Provenance(
+            GENERATOR, __version__, opts.seed if opts.terrain is not None else None, sources=sources,
+            params={**params, "center_lat_deg": lat, "center_lon_deg": lon, "augment": aug},
+        ),
+    )  # fmt: skip
 
 
 def _px(v: float) -> float | int:
@@ -342,31 +377,33 @@ class _Plan:
     tiles: list[TileSpec]
 
 
-def _plan(
-    product: str, gsd_m: float | None, target_gsd_m: float | None, tc: TerrainClass | None, tile: int,
-    overlap: int, bbox: tuple[float, float, float, float] | None,
-) -> _Plan:  # fmt: skip
-    """Open a product, check it is a DEM, and lay its tiles (nothing is read but the label)."""
+def _plan(product: str, opts: IngestOptions) -> _Plan:
+    """Open a product, check it is a DEM fit for the options, and lay its tiles (nothing is
+    read but the label)."""
     src, info, _ = open_product(product)
     with src:
         if info.kind != "dem" and (info.format != "raster" or info.dtype in ("uint8", "int8")):
             # a label that says image, or 8-bit pixels, is no DEM; an unlabelled raster of
             # heights (a GeoTIFF DEM of any name) is taken as the user says
             raise InputError(f"{product}: is an {info.kind}, not a DEM; pass it with --image")
-        grid = product_grid(src, info, product, gsd_m)
-        region = bbox_region(src, grid, bbox) if bbox else None
+        grid = product_grid(src, info, product, opts.gsd_m)
+        region = bbox_region(src, grid, opts.bbox) if opts.bbox else None
         warp = scale_distortion(src, grid) > DISTORTION_TOL
         source_gsd = true_spacing(src, grid) if warp else grid.gsd_m
-        out_gsd = target_gsd_m or source_gsd
-        if tc is not None and out_gsd > source_gsd:
+        out_gsd = opts.target_gsd_m or source_gsd
+        if opts.terrain is not None and out_gsd > source_gsd:
             raise InputError(
                 f"{product}: --augment needs --target-gsd finer than the DEM's {source_gsd:g} m posts"
             )
+        try:
+            footprint_grid(opts.lander, out_gsd)
+        except InputError as err:
+            raise InputError(f"{product}: {err} (use --target-gsd)") from None
         if warp:
-            tiles = warp_tiles(src, grid, out_gsd, tile, overlap, region)
+            tiles = warp_tiles(src, grid, out_gsd, opts.tile, opts.overlap, region)
             return _Plan(product, grid, "warp", out_gsd, source_gsd, tiles)
         mode = "native" if out_gsd == grid.gsd_m else "resample"
-        tiles = grid_tiles(src, grid, out_gsd, tile, overlap, region)
+        tiles = grid_tiles(src, grid, out_gsd, opts.tile, opts.overlap, region)
         return _Plan(product, grid, mode, out_gsd, source_gsd, tiles)
 
 
@@ -374,39 +411,3 @@ def _render(dem: np.ndarray, gsd: float, elev: float, az: float, shadow: np.ndar
     img = reflectance(dem, gsd, 90.0 - elev, az, "lunar-lambert", 0.12)
     img[shadow] = 0.0
     return np.clip(img / 0.25, 0.0, 1.0).astype(np.float32)
-
-
-def _tile_image(path: str | Path, transform: Affine, crs: CRS, shape: tuple[int, int]) -> np.ndarray:
-    """The ortho image resampled (bilinear) onto a tile grid, read through the loaders (label,
-    quirks, no-data) in a window around the tile only; outside it, NaN -> 0; stretched to
-    0..1 between its 0.1 and 99.9 percentiles."""
-    src, info, phys = open_product(path)
-    with src:
-        if info.crs is None:
-            raise InputError(f"{path}: the ortho image has no CRS, so it cannot be placed on the DEM grid")
-        icrs = CRS.from_wkt(info.crs)
-        h, w = shape
-        left, top = transform @ (0, 0)
-        right, bottom = transform @ (w, h)
-        bounds = transform_bounds(
-            crs, icrs, min(left, right), min(top, bottom), max(left, right), max(top, bottom)
-        )
-        win = from_bounds(*bounds, transform=src.transform)
-        c0, r0 = max(math.floor(win.col_off) - 2, 0), max(math.floor(win.row_off) - 2, 0)
-        c1 = min(math.ceil(win.col_off + win.width) + 2, src.width)
-        r1 = min(math.ceil(win.row_off + win.height) + 2, src.height)
-        if c1 <= c0 or r1 <= r0:
-            raise InputError(f"{path}: the ortho image does not overlap the DEM tile")
-        arr = read_physical(src, phys, Window(c0, r0, c1 - c0, r1 - r0))
-        dst = np.full(shape, np.nan, np.float64)
-        reproject(
-            source=arr, destination=dst, src_transform=src.transform @ Affine.translation(c0, r0),
-            src_crs=icrs, dst_transform=transform, dst_crs=crs, src_nodata=np.nan, dst_nodata=np.nan,
-            resampling=Resampling.bilinear,
-        )  # fmt: skip
-    finite = np.isfinite(dst)
-    if not finite.any():
-        raise InputError(f"{path}: the ortho image does not overlap the DEM tile")
-    lo, hi = np.percentile(dst[finite], [0.1, 99.9])
-    out = np.clip((dst - lo) / (hi - lo), 0, 1) if hi > lo else np.zeros(shape)
-    return np.where(finite, out, 0.0).astype(np.float32)
