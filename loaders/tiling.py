@@ -17,7 +17,8 @@ Three ways, chosen per product by :func:`tiling_mode`:
   product so that the cubic kernel never runs off it.
 
 Ground spacing is measured on the body sphere (haversine with the CRS's semi-major axis)
-between the map positions of neighbouring pixel edges.
+between the map positions of neighbouring pixel edges. :func:`ortho_tile` resamples an
+ortho image onto any tile grid.
 """
 
 from __future__ import annotations
