@@ -53,6 +53,26 @@ MOON_CLASSES = (
     ),
 )  # fmt: skip
 
+# Mars classes, for augmenting Mars DEMs (hdabench ingest --augment): craters from the Martian
+# production function (Ivanov 2001) on Hesperian-age plains, rocks from the Golombek & Rapp
+# (1997) model at a moderate and a high abundance k (both assumed, bracketing the Viking and
+# Pathfinder landing sites that model was fitted to); few small craters survive eolian infill,
+# hence small equilibrium fractions (assumed).
+MARS_CLASSES = (
+    TerrainClass(
+        "mars-plains", rms_slope_deg=3.0, hurst=0.8,
+        craters=CraterPopulation(0.05, 3.5, 0.5, 40.0, fresh_fraction=0.05, degradation_range=(0.1, 0.3),
+                                 body="mars"),
+        rock_k=0.07,
+    ),
+    TerrainClass(
+        "mars-rocky", rms_slope_deg=4.0, hurst=0.8,
+        craters=CraterPopulation(0.1, 3.5, 0.5, 40.0, fresh_fraction=0.1, degradation_range=(0.05, 0.3),
+                                 body="mars"),
+        rock_k=0.15,
+    ),
+)  # fmt: skip
+
 
 @dataclass(frozen=True)
 class SuiteDef:

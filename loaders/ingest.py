@@ -56,7 +56,7 @@ from hdabench.render.photometry import reflectance
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import FeatureTable, Provenance, Scene, Sun, TruthLayers
 from hdabench.scene_io import sha256_file, write_scene
-from hdabench.suites import MOON_CLASSES
+from hdabench.suites import MARS_CLASSES, MOON_CLASSES
 from hdabench.synth.augment import augment_dem
 from hdabench.synth.terrain import TerrainClass
 from hdabench.truth import compute_truth
@@ -93,8 +93,8 @@ def _tiles(rows: int, cols: int, tile: int, overlap: int) -> list[Window]:
 
 
 def terrain_class(name: str) -> TerrainClass:
-    """A synthetic terrain class by name (those of synth-moon-v1)."""
-    by_name = {tc.name: tc for tc in MOON_CLASSES}
+    """A synthetic terrain class by name (those of synth-moon-v1, and the Mars classes)."""
+    by_name = {tc.name: tc for tc in (*MOON_CLASSES, *MARS_CLASSES)}
     if name not in by_name:
         raise InputError(f"unknown terrain class {name!r} for --augment{did_you_mean(name, list(by_name))}")
     return by_name[name]
@@ -391,6 +391,12 @@ def _plan(product: str, opts: IngestOptions) -> _Plan:
         warp = scale_distortion(src, grid) > DISTORTION_TOL
         source_gsd = true_spacing(src, grid) if warp else grid.gsd_m
         out_gsd = opts.target_gsd_m or source_gsd
+        if opts.terrain is not None and opts.terrain.craters.body != grid.body:
+            same = [tc.name for tc in (*MOON_CLASSES, *MARS_CLASSES) if tc.craters.body == grid.body]
+            raise InputError(
+                f"{product}: terrain class {opts.terrain.name!r} is for the {opts.terrain.craters.body}, "
+                f"the product is on {grid.body}; choose one of {', '.join(same)}"
+            )
         if opts.terrain is not None and out_gsd > source_gsd:
             raise InputError(
                 f"{product}: --augment needs --target-gsd finer than the DEM's {source_gsd:g} m posts"

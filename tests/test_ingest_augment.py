@@ -237,3 +237,18 @@ def test_too_many_tiles_and_same_named_products(tmp_path):
     a, b = _plane_dem(tmp_path / "a"), _plane_dem(tmp_path / "b")
     rep = ingest([a, b], tmp_path / "two", tile=64, definition="plane", log=lambda m: None)
     assert len(rep.scenes) == len(set(rep.scenes)) == 2
+
+
+def test_mars_dtm_is_augmented_with_mars_classes_only(tmp_path):
+    path, _ = hirise_dteec(tmp_path, lines=64, samples=64)
+    out = tmp_path / "s"
+    rep = ingest([path], out, tile=128, target_gsd_m=0.25, augment="mars-rocky", seed=1, log=lambda m: None)
+    _, scenes = _scenes(out)
+    assert scenes and sum(len(s.rocks.x) for s in scenes) > 0 and rep.scenes
+    assert all(
+        s.body == "mars" and s.provenance.params["augment"]["terrain_class"] == "mars-rocky" for s in scenes
+    )
+    with pytest.raises(
+        InputError, match="is for the moon, the product is on mars; choose one of mars-plains"
+    ):
+        ingest([path], tmp_path / "t", tile=128, target_gsd_m=0.25, augment="rocky-mare", log=lambda m: None)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hdabench.errors import InputError
 from hdabench.synth.craters import (
     CraterPopulation,
     cumulative,
@@ -114,3 +115,20 @@ def test_terrain_labels_every_rock_and_crater():
     assert (ter.rocks.diameter_m >= 0.15).all()  # nothing below 1.5 px
     np.testing.assert_allclose(ter.rocks.size_m, 0.5 * ter.rocks.diameter_m)
     assert len(ter.craters) > 10 and (ter.craters.size_m > 0).all()
+
+
+def test_mars_production_function_and_chronology():
+    # Ivanov (2001) PF with Hartmann & Neukum (2001) chronology: N(>=1 km) per km^2
+    assert npf_cumulative(1000.0, 1.0, "mars") * 1e6 == pytest.approx(10**-3.384, rel=1e-3)
+    n35 = 2.68e-14 * (np.exp(6.93 * 3.5) - 1.0) + 4.13e-4 * 3.5
+    assert neukum_n1km(3.5, "mars") == pytest.approx(n35, rel=1e-12)
+    with pytest.raises(InputError, match="15 m"):
+        npf_cumulative(10.0, 1.0, "mars")  # below the Martian PF's range
+    pop = CraterPopulation(0.1, 3.5, 0.5, 60.0, body="mars")
+    d = np.geomspace(0.5, 60, 200)
+    n = cumulative(pop, d)
+    assert np.all(np.diff(n) < 0)
+    at = cumulative(pop, np.array([15.0 * (1 - 1e-9), 15.0]))
+    assert at[0] == pytest.approx(at[1], rel=1e-6)  # continuous where the PF takes over
+    with pytest.raises(InputError, match="venus"):
+        cumulative(CraterPopulation(0.1, 3.5, 0.5, 60.0, body="venus"), d)

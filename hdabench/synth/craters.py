@@ -7,9 +7,14 @@ Size-frequency distribution (cumulative number N(>=D) per unit area):
   log10 N(>=D) = sum_n a_n (log10 D_km)^n per km^2 for a 1 Gyr surface, scaled to
   another age by their chronology N(1 km) = 5.44e-14 (exp(6.93 t) - 1) + 10^a0 t
   (t in Gyr; the linear term written as 10^a0 for consistency with a0).
-* D < 10 m (and as a cap above): the empirical equilibrium of small lunar craters (Trask 1966, Ranger VIII/IX;
-  as quoted by Melosh 1989, "Impact Cratering", sec. 10.4): N(>=D) = 10^-1.1 D^-2 per
-  m^2 with D in metres, times a fraction ``equilibrium_fraction`` (1 = equilibrium).
+* Mars (``body="mars"``), D >= 15 m: the Martian production function of Ivanov (2001,
+  Space Sci. Rev. 96, 87-104; coefficients valid 15 m - 362 km) with the Martian
+  chronology of Hartmann & Neukum (2001, Space Sci. Rev. 96, 165-194):
+  N(1 km) = 2.68e-14 (exp(6.93 t) - 1) + 4.13e-4 t per km^2.
+* D < 10 m (15 m on Mars; and as a cap above): the empirical equilibrium of small lunar
+  craters (Trask 1966, Ranger VIII/IX; as quoted by Melosh 1989, "Impact Cratering",
+  sec. 10.4): N(>=D) = 10^-1.1 D^-2 per m^2 with D in metres, times a fraction
+  ``equilibrium_fraction`` (1 = equilibrium).
 
 Morphology of a fresh simple crater after Pike (1977, Proc. Lunar Sci. Conf. 8,
 3427-3436; fresh lunar craters, D and lengths in km): depth d = 0.196 D^1.010 and rim
@@ -35,24 +40,64 @@ NPF_MOON = (
     -3.0876, -3.557528, 0.781027, 1.021521, -0.156012, -0.444058,
     0.019977, 0.086850, -0.005874, -0.006809, 8.25e-4, 5.54e-5,
 )  # fmt: skip
+PF_MARS = (
+    -3.384, -3.197, 1.257, 0.7915, -0.4861, -0.3630,
+    0.1016, 6.756e-2, -1.181e-2, -4.753e-3, 6.233e-4, 5.805e-5,
+)  # fmt: skip
 NPF_MIN_D_M = 10.0
 NPF_MAX_D_M = 300e3
 TRASK_LOG10_C = -1.1
 
 
-def neukum_n1km(age_gyr: float) -> float:
-    """N(>=1 km) per km^2 on a surface of ``age_gyr`` (Neukum et al. 2001, eq. 5)."""
-    return 5.44e-14 * (np.exp(6.93 * age_gyr) - 1.0) + 10 ** NPF_MOON[0] * age_gyr
+@dataclass(frozen=True)
+class ProductionFunction:
+    """A body's crater production function: log10 N(>=D km) per km^2 at 1 Gyr as a
+    polynomial in log10 D km, its valid diameters (m), and the chronology
+    N(1 km, t) = c_exp (exp(6.93 t) - 1) + c_lin t per km^2 (t in Gyr)."""
+
+    coefficients: tuple[float, ...]
+    d_min_m: float
+    d_max_m: float
+    c_exp: float
+    c_lin: float
+    source: str
 
 
-def npf_cumulative(d_m: NDArray[np.floating] | float, age_gyr: float = 1.0) -> NDArray[np.float64]:
-    """Neukum production function N(>=D) per m^2 for diameters ``d_m`` (10 m - 300 km)."""
+PRODUCTION = {
+    "moon": ProductionFunction(NPF_MOON, NPF_MIN_D_M, NPF_MAX_D_M, 5.44e-14, 10 ** NPF_MOON[0],
+                               "Neukum, Ivanov & Hartmann 2001"),
+    "mars": ProductionFunction(PF_MARS, 15.0, 362e3, 2.68e-14, 4.13e-4,
+                               "Ivanov 2001; Hartmann & Neukum 2001"),
+}  # fmt: skip
+
+
+def production(body: str) -> ProductionFunction:
+    """The production function of ``body`` (moon or mars)."""
+    if body not in PRODUCTION:
+        raise InputError(f"no crater production function for {body!r} (known: {', '.join(PRODUCTION)})")
+    return PRODUCTION[body]
+
+
+def neukum_n1km(age_gyr: float, body: str = "moon") -> float:
+    """N(>=1 km) per km^2 on a surface of ``age_gyr`` (Neukum et al. 2001, eq. 5, with
+    the linear term 10^a0; Mars: Hartmann & Neukum 2001)."""
+    pf = production(body)
+    return float(pf.c_exp * (np.exp(6.93 * age_gyr) - 1.0) + pf.c_lin * age_gyr)
+
+
+def npf_cumulative(
+    d_m: NDArray[np.floating] | float, age_gyr: float = 1.0, body: str = "moon"
+) -> NDArray[np.float64]:
+    """Production function N(>=D) per m^2 for diameters ``d_m`` in its valid range."""
+    pf = production(body)
     d = np.asarray(d_m, dtype=np.float64)
-    if np.any(d < NPF_MIN_D_M * (1 - 1e-9)) or np.any(d > NPF_MAX_D_M):
-        raise InputError("the Neukum production function is valid for 10 m <= D <= 300 km")
+    if np.any(d < pf.d_min_m * (1 - 1e-9)) or np.any(d > pf.d_max_m):
+        raise InputError(
+            f"the {body} production function is valid for {pf.d_min_m:g} m <= D <= {pf.d_max_m / 1e3:g} km"
+        )
     x = np.log10(d / 1000.0)
-    logn = np.polynomial.polynomial.polyval(x, NPF_MOON)
-    per_km2 = 10.0**logn * neukum_n1km(age_gyr) / 10 ** NPF_MOON[0]
+    logn = np.polynomial.polynomial.polyval(x, pf.coefficients)
+    per_km2 = 10.0**logn * neukum_n1km(age_gyr, body) / 10 ** pf.coefficients[0]
     return np.asarray(per_km2 / 1e6, dtype=np.float64)
 
 
@@ -66,10 +111,11 @@ def equilibrium_cumulative(d_m: NDArray[np.floating] | float, fraction: float = 
 class CraterPopulation:
     """How craters are drawn for one terrain class.
 
-    ``equilibrium_fraction`` scales the small-crater (D < 10 m) equilibrium density;
-    ``age_gyr`` sets the production-function density for D >= 10 m. ``fresh_fraction``
-    of craters are fresh; the rest get a degradation (diffusion length as a fraction
-    of D) drawn uniformly from ``degradation_range``.
+    ``equilibrium_fraction`` scales the small-crater equilibrium density (below the
+    production function's smallest diameter); ``age_gyr`` sets the production-function
+    density above it, for ``body``'s production function. ``fresh_fraction`` of craters
+    are fresh; the rest get a degradation (diffusion length as a fraction of D) drawn
+    uniformly from ``degradation_range``.
     """
 
     equilibrium_fraction: float
@@ -79,29 +125,33 @@ class CraterPopulation:
     fresh_fraction: float = 0.1
     degradation_range: tuple[float, float] = (0.05, 0.25)
     floor_frac: float = 0.2
+    body: str = "moon"
 
 
 def cumulative(pop: CraterPopulation, d_m: NDArray[np.floating] | float) -> NDArray[np.float64]:
-    """SFD of ``pop`` per m^2: production capped by equilibrium above 10 m, equilibrium below.
+    """SFD of ``pop`` per m^2: production capped by equilibrium above the production
+    function's smallest diameter D0 (10 m Moon, 15 m Mars), equilibrium below.
 
-    For D >= 10 m, N = min(NPF(D, age), f EQ(D)): a surface cannot hold more craters
-    than equilibrium allows. Below 10 m the equilibrium slope continues from N(10 m),
-    so N is continuous and decreasing.
+    For D >= D0, N = min(PF(D, age), f EQ(D)): a surface cannot hold more craters than
+    equilibrium allows. Below D0 the equilibrium slope continues from N(D0), so N is
+    continuous and decreasing. (On Mars the lunar equilibrium form is used as the cap,
+    scaled by the class' fraction: an assumption.)
     """
     d = np.atleast_1d(np.asarray(d_m, dtype=np.float64))
     f = pop.equilibrium_fraction
+    pf = production(pop.body)
 
     def big(x: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.minimum(
-            npf_cumulative(np.minimum(x, NPF_MAX_D_M), pop.age_gyr), equilibrium_cumulative(x, f)
+            npf_cumulative(np.minimum(x, pf.d_max_m), pop.age_gyr, pop.body), equilibrium_cumulative(x, f)
         )
 
     out = np.empty_like(d)
-    small = d < NPF_MIN_D_M
+    small = d < pf.d_min_m
     if (~small).any():
         out[~small] = big(d[~small])
-    n10 = float(big(np.array([NPF_MIN_D_M]))[0])
-    out[small] = equilibrium_cumulative(d[small], f) - equilibrium_cumulative(NPF_MIN_D_M, f) + n10
+    n_min = float(big(np.array([pf.d_min_m]))[0])
+    out[small] = equilibrium_cumulative(d[small], f) - equilibrium_cumulative(pf.d_min_m, f) + n_min
     return out
 
 
