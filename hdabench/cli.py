@@ -140,8 +140,10 @@ def _build_parser() -> argparse.ArgumentParser:
     inf.add_argument("product", help="PDS3 (.IMG/.LBL), PDS4 (.xml), ISIS3 (.cub), GeoTIFF, JP2 ...")
     inf.add_argument("--json", action="store_true", help="one JSON object")
 
-    ls = sub.add_parser("list", parents=[quiet], help="list known landers, suites, methods or recipes")
-    ls.add_argument("what", choices=("landers", "suites", "methods", "recipes"))
+    ls = sub.add_parser(
+        "list", parents=[quiet], help="list known landers, suites, methods, recipes, terrains"
+    )
+    ls.add_argument("what", choices=("landers", "suites", "methods", "recipes", "terrains"))
     ls.add_argument("--landers", help="TOML file of extra lander profiles")
 
     d = sub.add_parser(
@@ -348,6 +350,14 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
         for name, target in sorted(registered().items()):
             print(f"{name:<12} {target}")
+        return 0
+    if args.what == "terrains":
+        from hdabench.suites import MARS_CLASSES, MOON_CLASSES
+
+        print(f"{'name':<18} {'body':<5} {'rock_k':>6} {'crater_age_gyr':>14} {'eq_fraction':>11}")
+        for tc in (*MOON_CLASSES, *MARS_CLASSES):
+            c = tc.craters
+            print(f"{tc.name:<18} {c.body:<5} {tc.rock_k:>6g} {c.age_gyr:>14g} {c.equilibrium_fraction:>11g}")
         return 0
     if args.what == "recipes":
         from hdabench.loaders.fetch import builtin_recipes, load_recipe

@@ -34,3 +34,9 @@ def test_demo_writes_dem_and_truth(tmp_path, capsys):
         with rasterio.open(tmp_path / name) as src:
             assert src.shape == (128, 128)
     assert "safe" in capsys.readouterr().out
+
+
+def test_list_terrains(capsys):
+    assert main(["list", "terrains"]) == 0
+    text = capsys.readouterr().out
+    assert "rocky-mare" in text and "mars-rocky" in text and " mars " in text
