@@ -10,6 +10,7 @@ units are metres and distortion is negligible over a scene.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 from rasterio.crs import CRS
 
@@ -40,13 +41,16 @@ def get_body(name: str) -> Body:
     return BODIES[key]
 
 
+@lru_cache(maxsize=8)
 def geographic_crs(body: str) -> CRS:
-    """The body's IAU 2015 planetocentric geographic CRS."""
+    """The body's IAU 2015 planetocentric geographic CRS (cached: a lookup takes ~4 ms)."""
     return CRS.from_user_input(get_body(body).geographic_code)
 
 
+@lru_cache(maxsize=64)
 def local_metric_crs(body: str, lat_deg: float, lon_deg: float) -> CRS:
-    """Stereographic CRS in metres on the body sphere, tangent at (lat, lon) in degrees."""
+    """Stereographic CRS in metres on the body sphere, tangent at (lat, lon) in degrees
+    (cached per site: a tile asks for its frame several times)."""
     b = get_body(body)
     if not (-90.0 <= lat_deg <= 90.0 and -360.0 <= lon_deg <= 360.0):
         raise InputError(f"site latitude/longitude out of range: {lat_deg}, {lon_deg}")

@@ -27,7 +27,7 @@ from rasterio.errors import NotGeoreferencedWarning, RasterioIOError
 from rasterio.warp import transform
 from rasterio.windows import Window
 
-from hdabench.crs import BODIES, body_of_crs
+from hdabench.crs import BODIES, body_of_crs, geographic_crs
 from hdabench.errors import InputError
 
 MAX_PIXELS = 4_000_000_000  # refuse absurd label sizes before any allocation
@@ -239,7 +239,7 @@ def lat_lon(crs: CRS | None, body: str | None, x: float, y: float) -> tuple[floa
     if crs is None or body is None or body not in BODIES:
         return None, None
     try:
-        lons, lats = transform(crs, CRS.from_user_input(BODIES[body].geographic_code), [x], [y])
+        lons, lats = transform(crs, geographic_crs(body), [x], [y])
     except Exception:  # PROJ cannot relate the CRSs: report no position
         return None, None
     lat, lon = float(lats[0]), float(lons[0])

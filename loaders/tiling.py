@@ -36,9 +36,10 @@ from numpy.typing import NDArray
 from rasterio.crs import CRS
 from rasterio.warp import Resampling, reproject, transform, transform_bounds
 from rasterio.windows import Window, from_bounds
+from scipy.interpolate import RegularGridInterpolator
 from scipy.ndimage import gaussian_filter, map_coordinates
 
-from hdabench.crs import BODIES, local_metric_crs
+from hdabench.crs import BODIES, geographic_crs, local_metric_crs
 from hdabench.errors import InputError
 
 MARGIN_POSTS = 2  # source posts read beyond a tile for resampling
@@ -72,7 +73,7 @@ def bbox_region(src: Any, grid: Grid, bbox: tuple[float, float, float, float]) -
     t = np.linspace(0.0, 1.0, 21)
     lons = np.concatenate([w + (e - w) * t, np.full(21, e), e - (e - w) * t, np.full(21, w)])
     lats = np.concatenate([np.full(21, s), s + (n - s) * t, np.full(21, n), n - (n - s) * t])
-    xs, ys = transform(CRS.from_user_input(BODIES[grid.body].geographic_code), grid.crs, lons, lats)
+    xs, ys = transform(geographic_crs(grid.body), grid.crs, lons, lats)
     inv = ~grid.transform
     cols, rows = zip(*(inv @ (x, y) for x, y in zip(xs, ys, strict=True)), strict=True)
     c0, c1 = max(min(cols), 0.0), min(max(cols), float(src.width))
@@ -103,14 +104,27 @@ class Grid:
 
 @dataclass(frozen=True)
 class TileSpec:
-    """One scene tile: output grid (CRS, transform, shape) and the source window it covers."""
+    """One scene tile: output grid (CRS, transform, shape) and the source window it covers.
 
-    row: int  # source post offsets, for scene ids
+    A tile on the product's grid carries that CRS; a warped tile carries the centre of its
+    local frame (body, lat, lon), built when first asked for (planning 10^4 tiles stays fast).
+    """
+
+    row: int  # output-pixel offsets, for scene ids
     col: int
-    crs: CRS
+    grid_crs: CRS | None
     transform: Affine
     shape: tuple[int, int]
     window: tuple[float, float, float, float]  # row, col, height, width in source posts
+    local_frame: tuple[str, float, float] | None = None
+
+    @property
+    def crs(self) -> CRS:
+        if self.grid_crs is not None:
+            return self.grid_crs
+        if self.local_frame is None:
+            raise ValueError("a TileSpec needs grid_crs or local_frame")
+        return local_metric_crs(*self.local_frame)
 
 
 def product_grid(src: Any, info: ProductInfo, product: str, gsd_m: float | None) -> Grid:
@@ -122,7 +136,7 @@ def product_grid(src: Any, info: ProductInfo, product: str, gsd_m: float | None)
         if crs.is_projected and info.gsd_m:
             return Grid(crs, src.transform, float(info.gsd_m), True, body)
         dx, dy = ground_spacing(crs, src.transform, body, src.width / 2.0, src.height / 2.0)
-        return Grid(crs, src.transform, min(dx, dy), True, body)
+        return Grid(crs, src.transform, float(min(dx[0], dy[0])), True, body)
     gsd = gsd_m or info.gsd_m
     if gsd is None:
         raise InputError(f"{product}: pixel size in metres unknown (no CRS, no map scale); pass --gsd METRES")
@@ -134,18 +148,31 @@ def _radius_m(crs: CRS, body: str) -> float:
     return float(m.group(1)) if m else BODIES[body].radius_m
 
 
-def ground_spacing(crs: CRS, tr: Affine, body: str, col: float, row: float) -> tuple[float, float]:
-    """True ground distance (m) of one pixel step along a row and along a column at (col, row)."""
-    cols = [col - 0.5, col + 0.5, col, col]
-    rows = [row, row, row - 0.5, row + 0.5]
-    xs, ys = zip(*(tr @ (c, r) for c, r in zip(cols, rows, strict=True)), strict=True)
-    lon, lat = transform(crs, CRS.from_user_input(BODIES[body].geographic_code), list(xs), list(ys))
-    lon, lat = np.radians(lon), np.radians(lat)
+def _map_xy(
+    tr: Affine, cols: NDArray[np.float64], rows: NDArray[np.float64]
+) -> tuple[list[float], list[float]]:
+    """Map coordinates of pixel positions (arrays), as lists for rasterio.warp.transform."""
+    return (tr.a * cols + tr.b * rows + tr.c).tolist(), (tr.d * cols + tr.e * rows + tr.f).tolist()
 
-    def hav(i: int, j: int) -> float:
+
+def ground_spacing(
+    crs: CRS, tr: Affine, body: str, col: NDArray[np.floating] | float, row: NDArray[np.floating] | float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """True ground distance (m) of one pixel step along a row and along a column at pixel
+    positions (col, row), arrays or scalars; one PROJ call for all of them."""
+    c, r = np.broadcast_arrays(
+        np.atleast_1d(np.asarray(col, np.float64)), np.atleast_1d(np.asarray(row, np.float64))
+    )
+    cols = np.concatenate([c - 0.5, c + 0.5, c, c])
+    rows = np.concatenate([r, r, r - 0.5, r + 0.5])
+    lon, lat = transform(crs, geographic_crs(body), *_map_xy(tr, cols, rows))
+    lon, lat = np.radians(np.asarray(lon)).reshape(4, -1), np.radians(np.asarray(lat)).reshape(4, -1)
+    radius = _radius_m(crs, body)
+
+    def hav(i: int, j: int) -> NDArray[np.float64]:
         a = (np.sin((lat[j] - lat[i]) / 2) ** 2
              + np.cos(lat[i]) * np.cos(lat[j]) * np.sin((lon[j] - lon[i]) / 2) ** 2)  # fmt: skip
-        return float(2 * _radius_m(crs, body) * np.arcsin(np.sqrt(min(a, 1.0))))
+        return np.asarray(2 * radius * np.arcsin(np.sqrt(np.minimum(a, 1.0))), np.float64)
 
     return hav(0, 1), hav(2, 3)
 
@@ -160,24 +187,23 @@ def scale_distortion(src: Any, grid: Grid) -> float:
     if t.b != 0 or t.d != 0 or not grid.crs.is_projected:
         return math.inf
     nominal_x, nominal_y = grid.gsd_m, grid.gsd_m * abs(t.e) / abs(t.a)
-    worst = 0.0
-    for fc in (0.0, 0.5, 1.0):
-        for fr in (0.0, 0.5, 1.0):
-            c = min(max(fc * src.width, 0.5), src.width - 0.5)
-            r = min(max(fr * src.height, 0.5), src.height - 0.5)
-            try:
-                dx, dy = ground_spacing(grid.crs, t, grid.body, c, r)
-            except Exception:  # a point PROJ cannot place (off the body): warp decides per tile
-                return math.inf
-            worst = max(worst, abs(dx / nominal_x - 1.0), abs(dy / nominal_y - 1.0))
-    return worst
+    f = np.array([0.0, 0.5, 1.0])
+    cols = np.clip(np.repeat(f, 3) * src.width, 0.5, src.width - 0.5)
+    rows = np.clip(np.tile(f, 3) * src.height, 0.5, src.height - 0.5)
+    try:
+        dx, dy = ground_spacing(grid.crs, t, grid.body, cols, rows)
+    except Exception:  # a point PROJ cannot place (off the body): warp decides per tile
+        return math.inf
+    worst = max(np.max(np.abs(dx / nominal_x - 1.0)), np.max(np.abs(dy / nominal_y - 1.0)))
+    return float(worst) if np.isfinite(worst) else math.inf
 
 
 def true_spacing(src: Any, grid: Grid) -> float:
     """The finer true ground spacing (m) of the source posts at the product centre."""
     if not grid.georeferenced:
         return grid.gsd_m
-    return min(ground_spacing(grid.crs, grid.transform, grid.body, src.width / 2.0, src.height / 2.0))
+    dx, dy = ground_spacing(grid.crs, grid.transform, grid.body, src.width / 2.0, src.height / 2.0)
+    return float(min(dx[0], dy[0]))
 
 
 def grid_tiles(
@@ -206,51 +232,79 @@ def grid_tiles(
     return out
 
 
+class _Spacing:
+    """True ground spacing (m) over a region, interpolated (bilinear) from a grid of
+    samples measured in one PROJ call; the scale of a map projection varies smoothly, so
+    17 x 17 samples are exact to far below the 1 % that matters here."""
+
+    def __init__(self, src: Any, grid: Grid, reg: Region, n: int = 17) -> None:
+        self.cols = np.linspace(max(reg.col, 0.5), min(reg.col + reg.width, src.width - 0.5), n)
+        self.rows = np.linspace(max(reg.row, 0.5), min(reg.row + reg.height, src.height - 0.5), n)
+        cc, rr = np.meshgrid(self.cols, self.rows)
+        dx, dy = ground_spacing(grid.crs, grid.transform, grid.body, cc.ravel(), rr.ravel())
+        self.dx = RegularGridInterpolator(
+            (self.rows, self.cols), dx.reshape(n, n), bounds_error=False, fill_value=None
+        )
+        self.dy = RegularGridInterpolator(
+            (self.rows, self.cols), dy.reshape(n, n), bounds_error=False, fill_value=None
+        )
+
+    def __call__(self, col: float, row: float) -> tuple[float, float]:
+        p = np.array([[row, col]])
+        return float(self.dx(p)[0]), float(self.dy(p)[0])
+
+
 def warp_tiles(
     src: Any, grid: Grid, out_gsd: float, tile: int, overlap: int, region: Region | None = None
 ) -> list[TileSpec]:
     """Tiles in local stereographic frames at true scale (mode ``warp``)."""
     reg = region or full_region(src)
-    step_m = (tile - overlap) * out_gsd
-    dx0, dy0 = ground_spacing(
-        grid.crs, grid.transform, grid.body, reg.col + reg.width / 2, reg.row + reg.height / 2
-    )
+    step_m, step_px = (tile - overlap) * out_gsd, tile - overlap
+    spacing = _Spacing(src, grid, reg)
+    dx0, dy0 = spacing(reg.col + reg.width / 2, reg.row + reg.height / 2)
     _check_count(src, (reg.height * dy0 / step_m + 1) * (reg.width * dx0 / step_m + 1), tile, out_gsd)
     # tiles stay MARGIN_POSTS inside the product, so the resampling kernel never runs off it
     m = float(MARGIN_POSTS)
     H, W = min(reg.row + reg.height, src.height - m), min(reg.col + reg.width, src.width - m)
     c_start = max(float(reg.col), m)
-    out: list[TileSpec] = []
+    laid: list[tuple[int, int, Affine, tuple[int, int], tuple[float, float, float, float]]] = []
     r = max(float(reg.row), m)
     band = 0
     while r < H:
-        _, dy = ground_spacing(grid.crs, grid.transform, grid.body, reg.col + reg.width / 2.0, r + 0.5)
+        _, dy = spacing(reg.col + reg.width / 2.0, r + 0.5)
         h_px = min(tile, math.floor((H - r) * dy / out_gsd))
-        if h_px < 32 or (out and h_px < tile):
+        if h_px < 32 or (laid and h_px < tile):
             break
         src_h = h_px * out_gsd / dy
-        c = c_start
-        k = 0
+        c, k = c_start, 0
         while c < W:
-            dx, _ = ground_spacing(grid.crs, grid.transform, grid.body, c + 0.5, r + src_h / 2)
+            dx, _ = spacing(c + 0.5, r + src_h / 2)
             w_px = min(tile, math.floor((W - c) * dx / out_gsd))
             if w_px < 32 or (c > c_start and w_px < tile):
                 break
             src_w = w_px * out_gsd / dx
-            x, y = grid.transform @ (c + src_w / 2.0, r + src_h / 2.0)
-            lon, lat = transform(grid.crs, CRS.from_user_input(BODIES[grid.body].geographic_code), [x], [y])
-            crs = local_metric_crs(grid.body, float(lat[0]), float(((lon[0] + 180.0) % 360.0) - 180.0))
             tr = Affine(out_gsd, 0, -w_px * out_gsd / 2.0, 0, -out_gsd, h_px * out_gsd / 2.0)
             # ids: output-pixel offsets of the tile from the region's corner (unique per product)
-            step_px = tile - overlap
-            out.append(TileSpec(band * step_px, k * step_px, crs, tr, (h_px, w_px), (r, c, src_h, src_w)))
+            laid.append((band * step_px, k * step_px, tr, (h_px, w_px), (r, c, src_h, src_w)))
             c += step_m / dx
             k += 1
         r += step_m / dy
         band += 1
-    if not out:
+    if not laid:
         raise InputError(f"{src.name}: smaller than 32 px at {out_gsd:g} m; nothing to tile")
-    return out
+    # tile centres to latitude/longitude in one PROJ call
+    xs, ys = _map_xy(
+        grid.transform,
+        np.array([w[1] + w[3] / 2.0 for *_, w in laid]),
+        np.array([w[0] + w[2] / 2.0 for *_, w in laid]),
+    )
+    lons, lats = transform(grid.crs, geographic_crs(grid.body), xs, ys)
+    return [
+        TileSpec(
+            row, col, None, tr, shape, win, (grid.body, float(lat), float(((lon + 180.0) % 360.0) - 180.0))
+        )
+        for (row, col, tr, shape, win), lon, lat in zip(laid, lons, lats, strict=True)
+    ]
 
 
 def read_tile(src: Any, phys: Any, grid: Grid, spec: TileSpec, mode: str) -> NDArray[np.float64]:
