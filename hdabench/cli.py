@@ -352,10 +352,10 @@ def _cmd_list(args: argparse.Namespace) -> int:
             print(f"{name:<12} {target}")
         return 0
     if args.what == "terrains":
-        from hdabench.suites import MARS_CLASSES, MOON_CLASSES
+        from hdabench.suites import TERRAIN_CLASSES
 
         print(f"{'name':<18} {'body':<5} {'rock_k':>6} {'crater_age_gyr':>14} {'eq_fraction':>11}")
-        for tc in (*MOON_CLASSES, *MARS_CLASSES):
+        for tc in TERRAIN_CLASSES:
             c = tc.craters
             print(f"{tc.name:<18} {c.body:<5} {tc.rock_k:>6g} {c.age_gyr:>14g} {c.equilibrium_fraction:>11g}")
         return 0

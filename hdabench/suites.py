@@ -72,6 +72,7 @@ MARS_CLASSES = (
         rock_k=0.15,
     ),
 )  # fmt: skip
+TERRAIN_CLASSES = (*MOON_CLASSES, *MARS_CLASSES)  # every class, for --augment and `list terrains`
 
 
 @dataclass(frozen=True)

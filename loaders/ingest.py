@@ -34,9 +34,11 @@ from hdabench.loaders.product import ProductInfo, lat_lon, open_product
 from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
+    Ortho,
     TileSpec,
     bbox_region,
     grid_tiles,
+    open_ortho,
     ortho_tile,
     product_grid,
     read_tile,
@@ -56,7 +58,7 @@ from hdabench.render.photometry import reflectance
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import FeatureTable, Provenance, Scene, Sun, TruthLayers
 from hdabench.scene_io import sha256_file, write_scene
-from hdabench.suites import MARS_CLASSES, MOON_CLASSES
+from hdabench.suites import TERRAIN_CLASSES
 from hdabench.synth.augment import augment_dem
 from hdabench.synth.terrain import TerrainClass
 from hdabench.truth import compute_truth
@@ -94,7 +96,7 @@ def _tiles(rows: int, cols: int, tile: int, overlap: int) -> list[Window]:
 
 def terrain_class(name: str) -> TerrainClass:
     """A synthetic terrain class by name (those of synth-moon-v1, and the Mars classes)."""
-    by_name = {tc.name: tc for tc in (*MOON_CLASSES, *MARS_CLASSES)}
+    by_name = {tc.name: tc for tc in TERRAIN_CLASSES}
     if name not in by_name:
         raise InputError(f"unknown terrain class {name!r} for --augment{did_you_mean(name, list(by_name))}")
     return by_name[name]
@@ -118,14 +120,16 @@ class IngestOptions:
     seed: int
     bbox: tuple[float, float, float, float] | None
 
-    def key(self, sources: dict[str, str], n_product: int, sun: tuple[float, float]) -> str:
+    def key(
+        self, sources: dict[str, str], n_product: int, sun: tuple[float, float], image_sha: str | None
+    ) -> str:
         """What makes a product's scenes: a rerun with the same key finds them done."""
         return hashlib.sha256(json.dumps({
             "version": __version__, "sources": sources, "lander": self.lander.to_dict(),
             "definition": self.definition, "tile": self.tile, "overlap": self.overlap,
             "target_gsd_m": self.target_gsd_m, "gsd_m": self.gsd_m, "seed": self.seed,
             "augment": self.terrain.name if self.terrain else None, "n_product": n_product, "sun": sun,
-            "image": sha256_file(Path(self.image)) if self.image else None, "max_nodata": self.max_nodata,
+            "image": image_sha, "max_nodata": self.max_nodata,
             "bbox": list(self.bbox) if self.bbox else None,
         }, sort_keys=True).encode()).hexdigest()  # fmt: skip
 
@@ -179,7 +183,20 @@ def _ingest(
     # every product is opened and planned before anything is written: a bad one fails the
     # ingest with its own message and leaves the folder as it was
     plans = [_plan(p, opts) for p in products]
-    image_info = _image_info(opts.image) if opts.image else None
+    ortho = open_ortho(opts.image) if opts.image else None
+    try:
+        return _write_suite(products, folder, plans, opts, ortho, log)
+    finally:
+        if ortho is not None:
+            ortho.src.close()
+
+
+def _write_suite(
+    products: list[str], folder: Path, plans: list[_Plan], opts: IngestOptions, ortho: Ortho | None,
+    log: Callable[[str], None],
+) -> IngestReport:  # fmt: skip
+    """Write every product's scenes and the suite.json (all checks done)."""
+    image_sha = sha256_file(Path(opts.image)) if opts.image else None
     scenes_dir = folder / "scenes"
     scenes_dir.mkdir(parents=True, exist_ok=True)
     entries: list[dict[str, Any]] = []
@@ -190,7 +207,7 @@ def _ingest(
         if stem in stems:  # two products of the same name: keep their scene ids apart
             stem = f"{stem}-{n_product}"
         stems.add(stem)
-        got, n_skipped, n_resumed = _product_scenes(plan, n_product, stem, opts, image_info, scenes_dir)
+        got, n_skipped, n_resumed = _product_scenes(plan, n_product, stem, opts, ortho, image_sha, scenes_dir)
         entries += got
         skipped += n_skipped
         resumed += n_resumed
@@ -225,8 +242,8 @@ def _ingest(
 
 
 def _product_scenes(
-    plan: _Plan, n_product: int, stem: str, opts: IngestOptions, image_info: ProductInfo | None,
-    scenes_dir: Path,
+    plan: _Plan, n_product: int, stem: str, opts: IngestOptions, ortho: Ortho | None,
+    image_sha: str | None, scenes_dir: Path,
 ) -> tuple[list[dict[str, Any]], int, int]:  # fmt: skip
     """Write the scenes of one product; returns their suite entries and the counts of
     no-data tiles skipped and of scenes an earlier run had already made."""
@@ -234,9 +251,10 @@ def _product_scenes(
     skipped = resumed = 0
     src, info, phys = open_product(plan.product)
     with src:
+        image_info = ortho.info if ortho is not None else None
         elev, az, sun_source = _sun(info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
         hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
-        key = opts.key(hashes, n_product, (elev, az))
+        key = opts.key(hashes, n_product, (elev, az), image_sha)
         terrain = "real" if opts.terrain is None else f"real+{opts.terrain.name}"
         for k, spec in enumerate(plan.tiles):
             sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
@@ -256,14 +274,15 @@ def _product_scenes(
             }  # fmt: skip
             sources = tuple(s for s in (info.product_id, Path(plan.product).name) if s)
             rng = np.random.default_rng([opts.seed, n_product, k])
-            scene = _tile_scene(sid, dem, spec, plan, opts, (elev, az), sources, params, rng)
+            scene = _tile_scene(sid, dem, spec, plan, opts, ortho, (elev, az), sources, params, rng)
             entries.append(_entry(write_scene(scene, scenes_dir), terrain, elev))
     return entries, skipped, resumed
 
 
 def _tile_scene(
     sid: str, read: NDArray[np.float64], spec: TileSpec, plan: _Plan, opts: IngestOptions,
-    sun: tuple[float, float], sources: tuple[str, ...], params: dict[str, Any], rng: np.random.Generator,
+    ortho: Ortho | None, sun: tuple[float, float], sources: tuple[str, ...], params: dict[str, Any],
+    rng: np.random.Generator,
 ) -> Scene:  # fmt: skip
     """One tile's scene: augmented DEM and labels, truth, cast shadow, image, position."""
     elev, az = sun
@@ -281,8 +300,8 @@ def _tile_scene(
     filled = np.where(np.isfinite(dem), dem, np.nanmedian(dem)).astype(np.float64)
     shadow = cast_shadows(filled, gsd, 90.0 - elev, az) & np.isfinite(dem)
     img = (
-        ortho_tile(opts.image, spec.transform, spec.crs, dem.shape)
-        if opts.image
+        ortho_tile(ortho, spec.transform, spec.crs, dem.shape)
+        if ortho is not None
         else _render(filled, gsd, elev, az, shadow)
     )
     cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
@@ -303,15 +322,6 @@ def _tile_scene(
 def _px(v: float) -> float | int:
     """A window coordinate in source posts: an int when whole."""
     return round(v) if abs(v - round(v)) < 1e-9 else round(v, 6)
-
-
-def _image_info(image: str | Path) -> ProductInfo:
-    """What the loaders make of the ortho image (checked before anything is written)."""
-    src, info, _ = open_product(image)
-    src.close()
-    if info.crs is None:
-        raise InputError(f"{image}: the ortho image has no CRS, so it cannot be placed on the DEM grid")
-    return info
 
 
 def _sun(
@@ -392,7 +402,7 @@ def _plan(product: str, opts: IngestOptions) -> _Plan:
         source_gsd = true_spacing(src, grid) if warp else grid.gsd_m
         out_gsd = opts.target_gsd_m or source_gsd
         if opts.terrain is not None and opts.terrain.craters.body != grid.body:
-            same = [tc.name for tc in (*MOON_CLASSES, *MARS_CLASSES) if tc.craters.body == grid.body]
+            same = [tc.name for tc in TERRAIN_CLASSES if tc.craters.body == grid.body]
             raise InputError(
                 f"{product}: terrain class {opts.terrain.name!r} is for the {opts.terrain.craters.body}, "
                 f"the product is on {grid.body}; choose one of {', '.join(same)}"

@@ -373,37 +373,51 @@ def resample(
     return out
 
 
-def ortho_tile(path: str | Path, tile_transform: Affine, crs: CRS, shape: tuple[int, int]) -> np.ndarray:
-    """The ortho image resampled (bilinear) onto a tile grid, read through the loaders (label,
-    quirks, no-data) in a window around the tile only; outside it, NaN -> 0; stretched to
-    0..1 between its 0.1 and 99.9 percentiles."""
+@dataclass(frozen=True)
+class Ortho:
+    """An opened ortho image: the dataset (the caller closes it), value mapping, CRS, info."""
+
+    src: Any
+    phys: Any
+    crs: CRS
+    info: ProductInfo
+
+
+def open_ortho(path: str | Path) -> Ortho:
+    """Open an ortho image through the loaders (label, quirks, no-data); it must have a CRS."""
     src, info, phys = open_product(path)
-    with src:
-        if info.crs is None:
-            raise InputError(f"{path}: the ortho image has no CRS, so it cannot be placed on the DEM grid")
-        icrs = CRS.from_wkt(info.crs)
-        h, w = shape
-        left, top = tile_transform @ (0, 0)
-        right, bottom = tile_transform @ (w, h)
-        bounds = transform_bounds(
-            crs, icrs, min(left, right), min(top, bottom), max(left, right), max(top, bottom)
-        )
-        win = from_bounds(*bounds, transform=src.transform)
-        c0, r0 = max(math.floor(win.col_off) - 2, 0), max(math.floor(win.row_off) - 2, 0)
-        c1 = min(math.ceil(win.col_off + win.width) + 2, src.width)
-        r1 = min(math.ceil(win.row_off + win.height) + 2, src.height)
-        if c1 <= c0 or r1 <= r0:
-            raise InputError(f"{path}: the ortho image does not overlap the DEM tile")
-        arr = read_physical(src, phys, Window(c0, r0, c1 - c0, r1 - r0))
-        dst = np.full(shape, np.nan, np.float64)
-        reproject(
-            source=arr, destination=dst, src_transform=src.transform @ Affine.translation(c0, r0),
-            src_crs=icrs, dst_transform=tile_transform, dst_crs=crs, src_nodata=np.nan, dst_nodata=np.nan,
-            resampling=Resampling.bilinear,
-        )  # fmt: skip
+    if info.crs is None:
+        src.close()
+        raise InputError(f"{path}: the ortho image has no CRS, so it cannot be placed on the DEM grid")
+    return Ortho(src, phys, CRS.from_wkt(info.crs), info)
+
+
+def ortho_tile(ortho: Ortho, tile_transform: Affine, crs: CRS, shape: tuple[int, int]) -> np.ndarray:
+    """The ortho image resampled (bilinear) onto a tile grid, read in a window around the
+    tile only; outside it, NaN -> 0; stretched to 0..1 between its 0.1 and 99.9 percentiles."""
+    src, icrs = ortho.src, ortho.crs
+    h, w = shape
+    left, top = tile_transform @ (0, 0)
+    right, bottom = tile_transform @ (w, h)
+    bounds = transform_bounds(
+        crs, icrs, min(left, right), min(top, bottom), max(left, right), max(top, bottom)
+    )
+    win = from_bounds(*bounds, transform=src.transform)
+    c0, r0 = max(math.floor(win.col_off) - 2, 0), max(math.floor(win.row_off) - 2, 0)
+    c1 = min(math.ceil(win.col_off + win.width) + 2, src.width)
+    r1 = min(math.ceil(win.row_off + win.height) + 2, src.height)
+    if c1 <= c0 or r1 <= r0:
+        raise InputError(f"{ortho.info.path}: the ortho image does not overlap the DEM tile")
+    arr = read_physical(src, ortho.phys, Window(c0, r0, c1 - c0, r1 - r0))
+    dst = np.full(shape, np.nan, np.float64)
+    reproject(
+        source=arr, destination=dst, src_transform=src.transform @ Affine.translation(c0, r0),
+        src_crs=icrs, dst_transform=tile_transform, dst_crs=crs, src_nodata=np.nan, dst_nodata=np.nan,
+        resampling=Resampling.bilinear,
+    )  # fmt: skip
     finite = np.isfinite(dst)
     if not finite.any():
-        raise InputError(f"{path}: the ortho image does not overlap the DEM tile")
+        raise InputError(f"{ortho.info.path}: the ortho image does not overlap the DEM tile")
     lo, hi = np.percentile(dst[finite], [0.1, 99.9])
     out = np.clip((dst - lo) / (hi - lo), 0, 1) if hi > lo else np.zeros(shape)
     return np.where(finite, out, 0.0).astype(np.float32)

@@ -19,8 +19,19 @@ MOON_R_M = 1737400.0
 HIRISE_NULL = float(np.frombuffer(bytes.fromhex("fbff7fff"), "<f4")[0])
 
 
+_ATTACHED_HEAD = """PDS_VERSION_ID = PDS3
+RECORD_TYPE = FIXED_LENGTH
+RECORD_BYTES = {rb}
+FILE_RECORDS = @FILE_RECORDS@
+LABEL_RECORDS = @LABEL_RECORDS@
+^IMAGE = @IMAGE_RECORD@
+"""
+
+
 def _attached(label: str, record_bytes: int, data: bytes) -> bytes:
-    """An attached PDS3 label padded to whole records, its record counts filled in."""
+    """An attached PDS3 label (the keywords after the record layout) padded to whole
+    records, behind the layout keywords with their record counts filled in."""
+    label = _ATTACHED_HEAD.format(rb=record_bytes) + label
     n_label = (len(label.encode()) + 40) // record_bytes + 1  # room for the numbers filled in
     n_data = len(data) // record_bytes
     for key, value in (("LABEL_RECORDS", n_label), ("IMAGE_RECORD", n_label + 1),
@@ -46,13 +57,7 @@ def hirise_dteec(
     z = (-1500.0 + np.cumsum(rng.normal(0, 0.2, (lines, samples)), axis=1)).astype("<f4")
     z[:, :3] = HIRISE_NULL  # the ragged no-data edge of a stereo DTM
     rb = samples * 4
-    label = f"""PDS_VERSION_ID = PDS3
-RECORD_TYPE = FIXED_LENGTH
-RECORD_BYTES = {rb}
-FILE_RECORDS = @FILE_RECORDS@
-LABEL_RECORDS = @LABEL_RECORDS@
-^IMAGE = @IMAGE_RECORD@
-DATA_SET_ID = "MRO-M-HIRISE-5-DTM-V1.0"
+    label = f"""DATA_SET_ID = "MRO-M-HIRISE-5-DTM-V1.0"
 PRODUCT_ID = "DTEEC_002118_1510_003442_1510_A01"
 INSTRUMENT_HOST_NAME = "MARS RECONNAISSANCE ORBITER"
 INSTRUMENT_ID = "HIRISE"
@@ -190,13 +195,7 @@ def hirise_edr_suffix(folder: Path, lines: int = 12, samples: int = 40) -> tuple
     dn = ((np.arange(lines * samples).reshape(lines, samples) * 13) % 4000 + 100).astype(">u2")
     rb = pre + samples * 2 + suf
     rows = b"".join(b"\xaa" * pre + dn[i].tobytes() + b"\x55" * suf for i in range(lines))
-    label = f"""PDS_VERSION_ID = PDS3
-RECORD_TYPE = FIXED_LENGTH
-RECORD_BYTES = {rb}
-FILE_RECORDS = @FILE_RECORDS@
-LABEL_RECORDS = @LABEL_RECORDS@
-^IMAGE = @IMAGE_RECORD@
-DATA_SET_ID = "MRO-M-HIRISE-2-EDR-V1.0"
+    label = f"""DATA_SET_ID = "MRO-M-HIRISE-2-EDR-V1.0"
 PRODUCT_ID = "PSP_001330_2015_RED5_0"
 INSTRUMENT_ID = "HIRISE"
 TARGET_NAME = MARS
