@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One-step setup for hdabench, then run something:
 #   bash setup.sh main   set up, then run the main job
-#   bash setup.sh test   set up, then run the test suite (what CI runs)
+#   bash setup.sh test   set up, then ruff, mypy, the test suite and the installed-wheel check (what CI runs)
 #   bash setup.sh        set up only
 # Creates .venv (Python >= 3.11) with the package and its test extras, and installs the
 # system library open3d needs (libusb-1.0-0) when run as root; otherwise prints the fix.
@@ -35,7 +35,7 @@ if [ ! -x .venv/bin/python ]; then
   "$py" -m venv .venv
 fi
 stamp=.venv/.hdabench-installed
-want=$(cat pyproject.toml setup.sh | sha256sum | cut -d' ' -f1)
+want=$(cat pyproject.toml setup.py setup.sh | sha256sum | cut -d' ' -f1)
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   echo "setup: installing hdabench and its dependencies into .venv (first run takes a few minutes)"
   log=.venv/install.log
@@ -56,10 +56,15 @@ case "$what" in
     .venv/bin/hdabench eval posada --suite synth-moon-v1 --out results
     exec .venv/bin/hdabench show synth-moon-v1-009-rocky-mare-e05 --out out/synth-moon-v1-009.png ;;
   test)
+    # lint and types first (seconds), then the test suite, then the installed wheel
+    echo "setup: ruff check"; .venv/bin/ruff check .
+    echo "setup: mypy"; .venv/bin/mypy
     set +e
     .venv/bin/python -m pytest -q
     rc=$?
+    set -e
     if [ "$rc" = "5" ]; then echo "setup: pytest collected no tests: the test setup is broken" >&2; exit 1; fi
-    exit "$rc" ;;
+    if [ "$rc" != "0" ]; then exit "$rc"; fi
+    exec bash tests/wheel_smoke.sh "$py" ;;
   *) echo "usage: bash setup.sh [main|test]" >&2; exit 2 ;;
 esac

@@ -132,6 +132,16 @@ SUITES = {
         gsd_m=0.1,
         seed=2026,
     ),
+    "synth-moon-tiny": SuiteDef(
+        name="synth-moon-tiny",
+        description="4 small lunar scenes, 256x256 at 0.1 m/px: smoke tests of an install, not for ranking",
+        classes=MOON_CLASSES[1:2],
+        sun_elevations_deg=(10.0, 20.0),
+        replicates=2,
+        size=256,
+        gsd_m=0.1,
+        seed=2026,
+    ),
 }
 
 

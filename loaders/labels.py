@@ -10,11 +10,13 @@ pixel ``base``/``multiplier`` and the groups present.
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
 import pvl
+import pvl.decoder
 
 from hdabench.errors import InputError
 
@@ -62,9 +64,48 @@ def sniff(path: Path) -> str:
     return "raster"
 
 
-def _pvl_load(path: Path) -> pvl.PVLModule:
+MAX_LABEL_BYTES = 4 << 20  # an attached label longer than this is not a label
+_END = re.compile(rb"^[ \t]*END[ \t]*\r?$", re.IGNORECASE | re.MULTILINE)
+
+
+def label_text(path: Path, limit: int = MAX_LABEL_BYTES) -> str:
+    """The PVL label of a file: its text up to and including the first ``END`` line.
+
+    Only the label is read (at most ``limit`` bytes), never the image data after it:
+    pvl's own file reader decodes a whole attached-label product character by
+    character (0.1 s for a 300 KB cube, minutes for a large one).
+    """
     try:
-        return pvl.load(str(path))
+        with path.open("rb") as f:
+            head = f.read(limit + 1)
+    except OSError as err:
+        raise InputError(f"{path}: cannot read ({err.strerror})") from None
+    m = _END.search(head, 0, limit)
+    if m is not None:
+        return head[: m.end()].decode("latin-1")
+    if len(head) <= limit:  # a short detached label may end without an END line
+        return head.decode("latin-1")
+    raise InputError(f"{path}: no END line in the first {limit} bytes: not a PVL label (or a truncated one)")
+
+
+_DATEISH = re.compile(r"\d[-:]\d")
+
+
+class _Decoder(pvl.decoder.OmniDecoder):
+    """pvl's permissive decoder, but date/time parsing (strptime with a dozen formats,
+    then dateutil) is only tried on values that can be one: digits around ``-`` or ``:``.
+    Every other value of a label went through it (half of a cube's parse time)."""
+
+    def decode_datetime(self, value: str):  # type: ignore[no-untyped-def]
+        if not _DATEISH.search(value):
+            raise ValueError(f"{value!r} is not a date or time")
+        return super().decode_datetime(value)
+
+
+def _pvl_load(path: Path) -> pvl.PVLModule:
+    text = label_text(path)
+    try:
+        return pvl.loads(text, decoder=_Decoder())
     except Exception as err:  # pvl raises many types on garbage
         raise InputError(f"{path}: label is not valid PVL ({type(err).__name__}: {err})") from None
 
