@@ -63,11 +63,14 @@ Quirk = Callable[[dict[str, Any], RasterFacts, Physical], Physical | None]
 
 
 def radius_offset_is_reference(meta: dict[str, Any], facts: RasterFacts, phys: Physical) -> Physical | None:
-    """LOLA LDEM/GDR, LROC WAC GLD100, ULCN2005, MOLA radius cubes (ISIS3 and PDS3).
+    """LOLA LDEM/GDR, LROC WAC GLD100, ULCN2005, MOLA radius cubes (ISIS3 and PDS3, as
+    ``.IMG`` with an attached or detached label, or as ``.JP2`` with a detached label).
 
     These store DN x scale + radius; GDAL reports the radius (e.g. 1737400 m) as the band
-    offset, so applying it naively gives planetary radii, not heights. When the offset is
-    within 50 km of a body radius it is the reference: height = DN x scale.
+    offset (for a ``COMPRESSED_FILE`` product it is the label's OFFSET, which
+    :func:`compressed_file_scaling` brings in first), so applying it naively gives
+    planetary radii, not heights. When the offset is within 50 km of a body radius it is
+    the reference: height = DN x scale.
     """
     for body in BODIES.values():
         if phys.offset and abs(phys.offset - body.radius_m) < 50_000:
@@ -197,10 +200,12 @@ def longitude_domain_360(meta: dict[str, Any], facts: RasterFacts, phys: Physica
     return None
 
 
+# order matters: compressed-file-scaling brings in the label's OFFSET, which radius-offset
+# must then see (a LOLA LDEM .JP2 + .LBL stores the lunar radius there, exactly as the .IMG)
 QUIRKS: tuple[tuple[str, Quirk], ...] = (
+    ("compressed-file-scaling", compressed_file_scaling),
     ("radius-offset", radius_offset_is_reference),
     ("truncated-file-records", truncated_file_records),
-    ("compressed-file-scaling", compressed_file_scaling),
     ("line-suffix-bytes", line_suffix_bytes),
     ("west-positive-longitude", west_positive_longitude),
     ("longitude-domain-360", longitude_domain_360),

@@ -301,3 +301,89 @@ END
     lbl = folder / f"{name}.LBL"
     lbl.write_text(label)
     return lbl, dn.astype(np.float64) * 0.5
+
+
+def lola_ldem_jp2(folder: Path, ppd: int = 1) -> tuple[Path, np.ndarray]:
+    """LOLA LDEM_<ppd> distributed as JPEG 2000 with a detached PDS3 label (``^COMPRESSED_FILE``
+    pointing at the ``.JP2``, the ``UNCOMPRESSED_FILE`` / ``IMAGE`` object carrying
+    SCALING_FACTOR = 0.5 and OFFSET = 1737400, the lunar radius), in the -180..180 E
+    longitude domain (centre longitude 0) where the ``.IMG`` form of :func:`lola_ldem` is
+    0..360 E: its columns are those of the ``.IMG`` rolled by 180 deg.
+
+    Returns (label, heights in metres = DN x 0.5, on this product's columns)."""
+    lines, samples = 180 * ppd, 360 * ppd
+    yy, xx = np.mgrid[0:lines, 0:samples]
+    dn_img = (8000 * np.sin(np.radians(xx / ppd)) * np.cos(np.radians(yy / ppd - 90)) ** 2).astype("<i2")
+    dn = np.roll(dn_img, -180 * ppd, axis=1)  # column 0 is 180 W instead of 0 E
+    name = f"LDEM_{ppd}_JP2"
+    r = MOON_R_M
+    crs = (
+        'PROJCS["SIMPLE CYLINDRICAL MOON",GEOGCS["GCS_MOON",DATUM["D_MOON",SPHEROID["MOON",'
+        f'{r},0]],PRIMEM["Reference_Meridian",0],UNIT["degree",0.0174532925199433]],'
+        'PROJECTION["Equirectangular"],PARAMETER["standard_parallel_1",0],'
+        'PARAMETER["central_meridian",0],PARAMETER["false_easting",0],'
+        'PARAMETER["false_northing",0],UNIT["metre",1]]'
+    )
+    px = 2 * np.pi * r / 360 / ppd
+    with rasterio.open(
+        folder / f"{name}.JP2", "w", driver="JP2OpenJPEG", width=samples, height=lines, count=1,
+        dtype="int16", crs=crs, transform=Affine(px, 0, -np.pi * r, 0, -px, np.pi * r / 2),
+        QUALITY=100, REVERSIBLE="YES",
+    ) as dst:  # fmt: skip
+        dst.write(dn, 1)
+    label = f"""PDS_VERSION_ID = "PDS3"
+RECORD_TYPE = UNDEFINED
+DATA_SET_ID = "LRO-L-LOLA-4-GDR-V1.0"
+PRODUCT_ID = "{name}"
+INSTRUMENT_HOST_NAME = "LUNAR RECONNAISSANCE ORBITER"
+INSTRUMENT_NAME = "LUNAR ORBITER LASER ALTIMETER"
+INSTRUMENT_ID = "LOLA"
+TARGET_NAME = MOON
+OBJECT = COMPRESSED_FILE
+  FILE_NAME = "{name}.JP2"
+  RECORD_TYPE = UNDEFINED
+  ENCODING_TYPE = "JP2"
+  ENCODING_TYPE_VERSION_NAME = "ISO/IEC15444-1:2004"
+  INTERCHANGE_FORMAT = BINARY
+  UNCOMPRESSED_FILE_NAME = "{name}.IMG"
+  REQUIRED_STORAGE_BYTES = {lines * samples * 2} <BYTES>
+END_OBJECT = COMPRESSED_FILE
+OBJECT = UNCOMPRESSED_FILE
+  FILE_NAME = "{name}.IMG"
+  RECORD_TYPE = FIXED_LENGTH
+  RECORD_BYTES = {samples * 2}
+  FILE_RECORDS = {lines}
+  ^IMAGE = "{name}.IMG"
+  OBJECT = IMAGE
+    NAME = HEIGHT
+    LINES = {lines}
+    LINE_SAMPLES = {samples}
+    SAMPLE_TYPE = LSB_INTEGER
+    SAMPLE_BITS = 16
+    UNIT = METER
+    SCALING_FACTOR = 0.5
+    OFFSET = 1737400.
+  END_OBJECT = IMAGE
+END_OBJECT = UNCOMPRESSED_FILE
+OBJECT = IMAGE_MAP_PROJECTION
+  MAP_PROJECTION_TYPE = "SIMPLE CYLINDRICAL"
+  A_AXIS_RADIUS = 1737.4 <KM>
+  B_AXIS_RADIUS = 1737.4 <KM>
+  C_AXIS_RADIUS = 1737.4 <KM>
+  POSITIVE_LONGITUDE_DIRECTION = "EAST"
+  CENTER_LATITUDE = 0.0 <DEG>
+  CENTER_LONGITUDE = 0.0 <DEG>
+  MAP_RESOLUTION = {ppd} <PIX/DEG>
+  MAP_SCALE = {px / 1000:.8f} <KM/PIXEL>
+  MAXIMUM_LATITUDE = 90 <DEG>
+  MINIMUM_LATITUDE = -90 <DEG>
+  LINE_PROJECTION_OFFSET = {lines / 2 - 0.5} <PIXEL>
+  SAMPLE_PROJECTION_OFFSET = {samples / 2 - 0.5} <PIXEL>
+  EASTERNMOST_LONGITUDE = 180 <DEG>
+  WESTERNMOST_LONGITUDE = -180 <DEG>
+END_OBJECT = IMAGE_MAP_PROJECTION
+END
+"""
+    lbl = folder / f"{name}.LBL"
+    lbl.write_text(label)
+    return lbl, dn.astype(np.float64) * 0.5

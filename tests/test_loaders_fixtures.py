@@ -12,7 +12,14 @@ import pytest
 import rasterio
 from conftest import REALDATA
 from hdabench.loaders.product import inspect, open_product, read_physical
-from pds_fixtures import hirise_dteec, hirise_edr_suffix, hirise_rdr_jp2, lola_ldem, lroc_nac_dtm_geotiff
+from pds_fixtures import (
+    hirise_dteec,
+    hirise_edr_suffix,
+    hirise_rdr_jp2,
+    lola_ldem,
+    lola_ldem_jp2,
+    lroc_nac_dtm_geotiff,
+)
 
 from hdabench.cli import main
 from hdabench.errors import InputError
@@ -125,6 +132,30 @@ def test_lola_ldem_pds3_detached_heights_not_radii(tmp_path):
         assert info.reference_m == 1737400.0 and info.gsd_m == pytest.approx(2 * math.pi * 1737400.0 / 360)
         np.testing.assert_array_equal(v, h)
         assert info.center_lon_deg == pytest.approx(180.0) and info.center_lat_deg == pytest.approx(0.0)
+
+
+def test_lola_ldem_jp2_with_detached_label_gives_heights_like_the_img(tmp_path):
+    lbl_jp2, h_jp2 = lola_ldem_jp2(tmp_path)
+    lbl_img, _h_img = lola_ldem(tmp_path)
+    with rasterio.open(lbl_jp2) as src:  # GDAL opens the JP2 through the label and drops SCALING/OFFSET
+        assert src.offsets[0] == 0.0 and src.scales[0] == 1.0
+    info_j, v_j = _read(lbl_jp2)
+    _info_i, v_i = _read(lbl_img)
+    assert info_j.kind == "dem" and info_j.reference_m == 1737400.0 and info_j.scale == 0.5
+    assert any(q.startswith("radius-offset") for q in info_j.quirks)
+    assert any(q.startswith("compressed-file-scaling") for q in info_j.quirks)
+    np.testing.assert_array_equal(v_j, h_jp2)
+    # one product in two longitude domains: the JP2's column 0 is 180 W, the IMG's is 0 E
+    np.testing.assert_array_equal(v_j, np.roll(v_i, -180, axis=1))
+    assert (inspect(lbl_jp2).min, inspect(lbl_jp2).max) == (inspect(lbl_img).min, inspect(lbl_img).max)
+    from hdabench.loaders.product import lat_lon
+
+    for r, c in ((10, 0), (90, 45), (170, 359)):  # the same ground point holds the same height
+        xj, yj = rasterio.transform.xy(rasterio.open(lbl_jp2).transform, r, c)
+        _lat, lon = lat_lon(rasterio.crs.CRS.from_wkt(info_j.crs), "moon", xj, yj)
+        ci = round((lon % 360.0) - 0.5)
+        assert v_i[r, ci] == v_j[r, c]
+    assert main(["info", str(lbl_jp2)]) == 0
 
 
 def test_sun_azimuth_from_the_3_oclock_convention():
