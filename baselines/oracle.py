@@ -23,7 +23,6 @@ class Oracle:
     needs_truth = True
 
     def __call__(self, scene: Scene) -> Detection:  # type: ignore[override]
-        assert scene.truth is not None  # Scene guarantees it
         lander = get_lander(scene.lander)
         safe = scene.truth.safe
         p = p_safe_map(safe, scene.gsd_m, lander.dispersion_sigma_m)

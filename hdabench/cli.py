@@ -316,7 +316,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
             scene = read_scene(find_scene(args.scene))
             try:
-                det = validate_detection(method(scene if loaded.needs_truth else scene.input()), scene.shape)
+                det = validate_detection(method(scene if loaded.needs_truth else scene.input), scene.shape)
             except MethodOutputError as err:
                 raise InputError(f"method {args.method!r} on {scene.id}: {err}") from None
             out = show_detection(scene, det.safety, det.sites, loaded.name, args.out)

@@ -336,7 +336,6 @@ def _score(scene_id: str, suite_ref: SuiteRef, status: str, payload: Any, t: flo
             return _row(
                 scene_id, split, "failed", f"invalid output: {err}", t, scene.shape, hda_v1.worst_case()
             )
-        assert scene.truth is not None
         m = hda_v1.score_scene(det, scene.truth, get_lander(scene.lander), scene.gsd_m, cfg)
         return _row(scene_id, split, "ok", "", t, scene.shape, m)
     return _row(scene_id, split, "failed", str(payload), t, scene.shape, hda_v1.worst_case())

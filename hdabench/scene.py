@@ -2,8 +2,8 @@
 
 A :class:`Scene` holds everything known about a landing area: the nadir image, the
 optional descent frames and lidar DEM, the DEM-derived truth and the labelled
-craters and rocks. A method only ever sees a :class:`SceneInput` (from
-:meth:`Scene.input`), which has no truth and no labels. Arrays stored in a scene are
+craters and rocks. A method only ever sees a :class:`SceneInput` (``Scene.input``:
+a scene holds its input, it is not one), which has no truth and no labels. Arrays stored in a scene are
 read-only views, so a frozen scene cannot be changed by accident.
 
 Conventions: rows grow southwards, columns eastwards; feature positions ``x``
@@ -204,18 +204,26 @@ class SceneInput:
 
 
 @dataclass(frozen=True, eq=False)
-class Scene(SceneInput):
-    """A benchmark scene: the method's input plus truth, labels and provenance."""
+class Scene:
+    """A benchmark scene: the method's input plus required truth, labels and provenance.
 
-    truth: TruthLayers | None = None
+    Composition, not inheritance: a ``Scene`` *holds* its :class:`SceneInput` (``input``)
+    and is not one, so nothing typed as method input can carry truth (mypy refuses a
+    ``Scene`` where a ``SceneInput`` is expected). The read-only properties below forward
+    the input's fields for convenience.
+    """
+
+    input: SceneInput
+    truth: TruthLayers
     craters: FeatureTable = field(default_factory=FeatureTable.empty)
     rocks: FeatureTable = field(default_factory=FeatureTable.empty)
     provenance: Provenance = field(default_factory=lambda: Provenance("unknown", "0"))
 
     def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.truth is None:
-            raise InputError(f"scene {self.id}: truth layers are required")
+        if not isinstance(self.input, SceneInput):
+            raise InputError(f"Scene.input must be a SceneInput, got {type(self.input).__name__}")
+        if not isinstance(self.truth, TruthLayers):
+            raise InputError(f"scene {self.input.id}: truth layers are required")
         if self.truth.dem_m.shape != self.shape:
             raise InputError(f"scene {self.id}: truth shape {self.truth.dem_m.shape} != image {self.shape}")
         if self.truth.lander != self.lander:
@@ -223,17 +231,57 @@ class Scene(SceneInput):
                 f"scene {self.id}: truth is for {self.truth.lander!r}, scene lander {self.lander!r}"
             )
 
-    def input(self) -> SceneInput:
-        """The part of the scene a method is allowed to see."""
-        return SceneInput(
-            id=self.id,
-            body=self.body,
-            gsd_m=self.gsd_m,
-            crs_wkt=self.crs_wkt,
-            transform=self.transform,
-            sun=self.sun,
-            image=self.image,
-            frames=self.frames,
-            lidar_dem_m=self.lidar_dem_m,
-            lander=self.lander,
-        )
+    @property
+    def id(self) -> str:
+        """The input's scene id."""
+        return self.input.id
+
+    @property
+    def body(self) -> str:
+        """The input's target body (moon, mars)."""
+        return self.input.body
+
+    @property
+    def gsd_m(self) -> float:
+        """The input's ground sample distance (m/px)."""
+        return self.input.gsd_m
+
+    @property
+    def crs_wkt(self) -> str:
+        """The input's CRS of the scene grid (WKT)."""
+        return self.input.crs_wkt
+
+    @property
+    def transform(self) -> tuple[float, float, float, float, float, float]:
+        """The input's affine transform of the grid."""
+        return self.input.transform
+
+    @property
+    def sun(self) -> Sun:
+        """The input's sun direction."""
+        return self.input.sun
+
+    @property
+    def image(self) -> FloatMap:
+        """The input's nadir image (float32)."""
+        return self.input.image
+
+    @property
+    def frames(self) -> tuple[DescentFrame, ...]:
+        """The input's descent frames."""
+        return self.input.frames
+
+    @property
+    def lidar_dem_m(self) -> FloatMap | None:
+        """The input's noisy lidar DEM (m), None without one."""
+        return self.input.lidar_dem_m
+
+    @property
+    def lander(self) -> str:
+        """The input's lander profile the scene is judged for."""
+        return self.input.lander
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """The input's (rows, cols) of the grid."""
+        return self.input.shape

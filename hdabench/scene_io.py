@@ -71,7 +71,6 @@ def write_scene(scene: Scene, root: str | Path) -> Path:
     crs = CRS.from_wkt(scene.crs_wkt)
     transform = Affine(*scene.transform)
     truth = scene.truth
-    assert truth is not None  # guaranteed by Scene.__post_init__ (not user input)
     with atomic_path(final) as tmp:
         tmp.mkdir()
         files: list[str] = []
@@ -220,7 +219,7 @@ def read_scene(scene_dir: str | Path) -> Scene:
     )
     prov = meta.get("provenance", {})
     return Scene(
-        **fields_,
+        input=SceneInput(**fields_),
         truth=truth,
         craters=_read_features(_verified(d, meta, "craters.csv"), "depth_m"),
         rocks=_read_features(_verified(d, meta, "rocks.csv"), "height_m"),

@@ -50,7 +50,6 @@ def hillshade(dem_m: np.ndarray, gsd_m: float, azimuth_deg: float = 315.0, eleva
 def show_scene(scene: Scene, out: str | Path) -> Path:
     """Write a PNG figure of ``scene`` to ``out`` (atomically)."""
     t = scene.truth
-    assert t is not None  # Scene guarantees truth
     fig, axes = plt.subplots(2, 3, figsize=(15, 10.4), constrained_layout=True)
     ax = axes.ravel()
     img = scene.image
@@ -105,7 +104,6 @@ def show_scene(scene: Scene, out: str | Path) -> Path:
 def show_detection(scene: Scene, safety: np.ndarray, sites: tuple, method: str, out: str | Path) -> Path:  # type: ignore[type-arg]
     """Two panels: a method's safety map and sites, next to the truth, on the scene image."""
     t = scene.truth
-    assert t is not None  # Scene guarantees truth
     fig, axes = plt.subplots(1, 2, figsize=(14, 7.4), constrained_layout=True)
     img = scene.image
     lo, hi = np.percentile(img, [0.5, 99.5])

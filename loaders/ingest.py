@@ -56,7 +56,7 @@ from hdabench.errors import InputError, did_you_mean
 from hdabench.landers import LanderProfile, get_lander
 from hdabench.render.photometry import reflectance
 from hdabench.render.shadows import cast_shadows
-from hdabench.scene import FeatureTable, Provenance, Scene, Sun, TruthLayers
+from hdabench.scene import FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
 from hdabench.scene_io import sha256_file, write_scene
 from hdabench.suites import TERRAIN_CLASSES
 from hdabench.synth.augment import augment_dem
@@ -307,8 +307,10 @@ def _tile_scene(
     cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
     lat, lon = lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
     return Scene(
-        id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
-        transform=tuple(spec.transform)[:6], sun=Sun(90.0 - elev, az), image=img, lander=opts.lander.name,
+        input=SceneInput(
+            id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
+            transform=tuple(spec.transform)[:6], sun=Sun(90.0 - elev, az), image=img, lander=opts.lander.name,
+        ),
         truth=TruthLayers(dem, t.slope_deg, t.roughness_m, shadow, t.valid, t.safe, opts.lander.name,
                           DEFINITION_VERSIONS[opts.definition]),
         craters=craters, rocks=rocks,

@@ -30,16 +30,18 @@ def make_scene(body="moon", with_extras=True) -> Scene:
             DescentFrame(rng.random((48, 64)).astype(np.float32), K, np.eye(3), np.array([0, 0, 400.0])),
         )
     return Scene(
-        id="unit-scene_01",
-        body=body,
-        gsd_m=0.1,
-        crs_wkt=crs.to_wkt(),
-        transform=tuple(Affine(0.1, 0, -3.6, 0, -0.1, 3.2))[:6],
-        sun=Sun(incidence_deg=80.0, azimuth_deg=270.0),
-        image=rng.random((64, 72)).astype(np.float32),
-        lander="alhat",
-        frames=frames,
-        lidar_dem_m=(dem + 0.01).astype(np.float32) if with_extras else None,
+        input=SceneInput(
+            id="unit-scene_01",
+            body=body,
+            gsd_m=0.1,
+            crs_wkt=crs.to_wkt(),
+            transform=tuple(Affine(0.1, 0, -3.6, 0, -0.1, 3.2))[:6],
+            sun=Sun(incidence_deg=80.0, azimuth_deg=270.0),
+            image=rng.random((64, 72)).astype(np.float32),
+            lander="alhat",
+            frames=frames,
+            lidar_dem_m=(dem + 0.01).astype(np.float32) if with_extras else None,
+        ),
         truth=TruthLayers(
             dem_m=dem,
             slope_deg=t.slope_deg,
@@ -110,8 +112,8 @@ def test_tampered_layer_names_the_file(tmp_path):
 
 def test_scene_input_has_no_truth(tmp_path):
     s = make_scene()
-    si = s.input()
-    assert type(si) is SceneInput
+    si = s.input
+    assert type(si) is SceneInput and not isinstance(s, SceneInput)
     assert not hasattr(si, "truth") and not hasattr(si, "rocks") and not hasattr(si, "craters")
     si2 = read_scene_input(write_scene(s, tmp_path))
     assert type(si2) is SceneInput
@@ -130,16 +132,19 @@ def test_scene_is_frozen():
 def test_bad_scene_fields_are_clear():
     s = make_scene(with_extras=False)
     with pytest.raises(InputError, match="body"):
-        dataclasses.replace(s, body="venus")
+        dataclasses.replace(s.input, body="venus")
     with pytest.raises(InputError, match="scene id"):
-        dataclasses.replace(s, id="../evil")
+        dataclasses.replace(s.input, id="../evil")
     with pytest.raises(InputError, match="shape"):
-        dataclasses.replace(s, image=np.zeros((3, 3), np.float32))
+        dataclasses.replace(s, input=dataclasses.replace(s.input, image=np.zeros((3, 3), np.float32)))
+    with pytest.raises(InputError, match="truth layers are required"):
+        dataclasses.replace(s, truth=None)
 
 
 def test_rewrite_replaces_atomically(tmp_path):
     s = make_scene(with_extras=False)
     d = write_scene(s, tmp_path)
-    d2 = write_scene(dataclasses.replace(s, sun=Sun(85.0, 90.0)), tmp_path)
+    lower_sun = dataclasses.replace(s.input, sun=Sun(85.0, 90.0))
+    d2 = write_scene(dataclasses.replace(s, input=lower_sun), tmp_path)
     assert d == d2 and read_scene(d).sun.incidence_deg == 85.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["unit-scene_01"]

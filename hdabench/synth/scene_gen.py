@@ -20,7 +20,7 @@ from hdabench.landers import get_lander
 from hdabench.render.photometry import reflectance
 from hdabench.render.sensor import Sensor, expose
 from hdabench.render.shadows import cast_shadows
-from hdabench.scene import Provenance, Scene, Sun, TruthLayers
+from hdabench.scene import Provenance, Scene, SceneInput, Sun, TruthLayers
 from hdabench.synth.fractal import fractal_surface
 from hdabench.synth.terrain import TerrainClass, generate_terrain
 from hdabench.truth import compute_truth
@@ -90,14 +90,16 @@ def generate_scene(spec: SceneSpec) -> Scene:
     half = spec.size * spec.gsd_m / 2.0
     crs = local_metric_crs("moon", spec.site_lat_deg, spec.site_lon_deg)
     return Scene(
-        id=spec.scene_id,
-        body="moon",
-        gsd_m=spec.gsd_m,
-        crs_wkt=crs.to_wkt(),
-        transform=tuple(Affine(spec.gsd_m, 0.0, -half, 0.0, -spec.gsd_m, half))[:6],
-        sun=Sun(incidence_deg=incidence, azimuth_deg=azimuth),
-        image=image,
-        lander=lander.name,
+        input=SceneInput(
+            id=spec.scene_id,
+            body="moon",
+            gsd_m=spec.gsd_m,
+            crs_wkt=crs.to_wkt(),
+            transform=tuple(Affine(spec.gsd_m, 0.0, -half, 0.0, -spec.gsd_m, half))[:6],
+            sun=Sun(incidence_deg=incidence, azimuth_deg=azimuth),
+            image=image,
+            lander=lander.name,
+        ),
         truth=TruthLayers(
             dem_m=dem,
             slope_deg=truth.slope_deg,
