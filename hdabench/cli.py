@@ -93,6 +93,9 @@ def _build_parser() -> argparse.ArgumentParser:
     e.add_argument("--run", default="default", help="run name; re-running the same name resumes")
     e.add_argument("--limit", type=int, help="only the first N scenes (marks the run partial)")
     e.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="method parameter")
+    e.add_argument(
+        "--retry-failed", action="store_true", help="when resuming, run the scenes that failed again"
+    )
 
     lb = sub.add_parser("leaderboard", parents=[quiet], help="rank evaluated methods")
     lb.add_argument("results", nargs="*", default=["results"], help="result folders (default ./results)")
@@ -236,12 +239,18 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             args.track,
             log=progress.log,
             progress=progress,
+            retry_failed=args.retry_failed,
         )
     finally:
         progress.close()
     if not args.quiet:
         print(format_summary(res.summary))
         print(f"results: {res.folder}")
+    if res.all_failed:
+        raise HdabenchError(
+            f"every scene failed ({len(res.table)}), the first with {res.first_failure()}; "
+            "after fixing the method, rerun with --retry-failed"
+        )
     return 0
 
 

@@ -143,6 +143,16 @@ class RunResult:
     summary: dict[str, Any]
     table: pd.DataFrame
 
+    @property
+    def all_failed(self) -> bool:
+        """True when no scene of the run succeeded."""
+        return bool(len(self.table)) and bool((self.table["status"] != "ok").all())
+
+    def first_failure(self) -> str:
+        """'scene: reason' of the first failed scene ('' if none failed)."""
+        bad = self.table[self.table["status"] != "ok"]
+        return "" if bad.empty else f"{bad.iloc[0]['scene']}: {bad.iloc[0]['reason']}"
+
 
 def _row(scene_id: str, split: str, status: str, reason: str, t: float, shape, metrics) -> dict[str, Any]:  # type: ignore[no-untyped-def]
     mpx = shape[0] * shape[1] / 1e6
@@ -170,8 +180,10 @@ def evaluate(
     track: str = "2d",
     log: Callable[[str], None] = print,
     progress: Callable[[int, int], None] | None = None,
+    retry_failed: bool = False,
 ) -> RunResult:
-    """Evaluate a method on a suite split; resume an existing run of the same name."""
+    """Evaluate a method on a suite split; resume an existing run of the same name
+    (``retry_failed``: run its failed scenes again instead of keeping their failures)."""
     if split not in SPLITS:
         raise InputError(f"unknown split {split!r}; use one of {SPLITS}")
     if track not in TRACKS:
@@ -195,6 +207,7 @@ def evaluate(
             "spec": lm.spec,
             "version": lm.version,
             "params": lm.params,
+            "source_sha256": lm.source_sha256,
             "description": lm.description,
         },
         "suite": {
@@ -224,6 +237,11 @@ def evaluate(
         "hdabench_version": __version__,
     }
     done_rows = _check_resume(folder, run_meta)
+    if retry_failed:
+        retried = [r["scene"] for r in done_rows if r["status"] != "ok"]
+        done_rows = [r for r in done_rows if r["status"] == "ok"]
+        if retried:
+            log(f"retrying {len(retried)} failed scene(s) of run {run!r}")
     folder.mkdir(parents=True, exist_ok=True)
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     write_text_atomic(
@@ -282,6 +300,9 @@ def _check_resume(folder: Path, run_meta: dict[str, Any]) -> list[dict[str, Any]
         "split": (old.get("suite", {}).get("split"), run_meta["suite"]["split"]),
         "method version": (old.get("method", {}).get("version"), run_meta["method"]["version"]),
         "method params": (old.get("method", {}).get("params"), run_meta["method"]["params"]),
+        "method source (sha256 of its file)": (
+            old.get("method", {}).get("source_sha256"), run_meta["method"]["source_sha256"]
+        ),
         "metrics signature": (old.get("metrics", {}).get("signature"), run_meta["metrics"]["signature"]),
     }
     for what, (was, now) in checks.items():
@@ -391,7 +412,7 @@ def _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record) -> list[str]: 
 
     threads = max(1, len(os.sched_getaffinity(0)) // n_workers)
     with ProcessPoolExecutor(
-        n_workers, mp_context=ctx, initializer=_worker_init, initargs=(lm.spec, lm.params, blob, threads)
+        n_workers, mp_context=ctx, initializer=_worker_init, initargs=(lm.spec, lm.user_params, blob, threads)
     ) as pool:
         nxt = prefetch()
         try:

@@ -3,9 +3,10 @@
 A method is any callable taking a :class:`~hdabench.scene.SceneInput` and returning a
 :class:`Detection`, or a class whose instances are such callables, optionally with
 ``fit(scenes)`` (called with the train-split scenes, truth included, before
-evaluation). Optional attributes: ``version`` (recorded in results), ``params``
-(a dict recorded in results), and ``needs_truth = True``, which only the oracle
-baseline may set: the harness then passes the whole :class:`~hdabench.scene.Scene`.
+evaluation). Optional attributes: ``version`` (recorded in results) and ``params``
+(a dict recorded in results; never passed back to the method). ``needs_truth = True``
+is refused for every method but the registered ``oracle``, which the harness then
+hands the whole :class:`~hdabench.scene.Scene`.
 """
 
 from __future__ import annotations

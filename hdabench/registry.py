@@ -7,11 +7,12 @@ imports a baseline by name. Unknown names get a "did you mean" and the list.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import importlib.util
 import inspect
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
@@ -21,9 +22,19 @@ from hdabench.errors import InputError, did_you_mean
 GROUP = "hdabench.methods"
 
 
+TRUTH_METHOD = "oracle"  # the one registered name that may be handed the truth (DESIGN.md)
+
+
 @dataclass(frozen=True)
 class LoadedMethod:
-    """A method ready to call, with what results record about it."""
+    """A method ready to call, with what results record about it.
+
+    ``params`` is what results record (the method's own ``params`` attribute merged with
+    the user's); ``user_params`` is what the user gave (``--param``), the only thing used to
+    create the method again in a worker. ``source_sha256`` hashes the file that defines a
+    file or ``module:attr`` method (None for registered methods, which have versions), so a
+    changed method file is a different run.
+    """
 
     name: str
     spec: str
@@ -32,6 +43,8 @@ class LoadedMethod:
     params: dict[str, Any]
     needs_truth: bool
     description: str
+    user_params: dict[str, Any] = field(default_factory=dict)
+    source_sha256: str | None = None
 
 
 def registered() -> dict[str, str]:
@@ -85,27 +98,71 @@ def _from_module(target: str) -> Any:
     return obj
 
 
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _module_source(obj: Any) -> Path | None:
+    """The source file defining ``obj`` (its module's file), if there is one."""
+    try:
+        f = inspect.getsourcefile(obj if inspect.isclass(obj) or inspect.isfunction(obj) else type(obj))
+    except TypeError:
+        f = None
+    if f is None:
+        mod = sys.modules.get(getattr(obj, "__module__", "") or "")
+        f = getattr(mod, "__file__", None)
+    return Path(f) if f and Path(f).is_file() else None
+
+
+def _own_params(method: Any, spec: str) -> dict[str, Any]:
+    raw = getattr(method, "params", None) or {}
+    if callable(raw) and not isinstance(raw, dict):
+        raw = raw()
+    try:
+        return dict(raw)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"method {spec!r}: its 'params' attribute must be a dict of parameter values, "
+            f"got {type(raw).__name__}"
+        ) from None
+
+
 def load_method(spec: str, params: dict[str, Any] | None = None) -> LoadedMethod:
-    """Resolve ``spec`` (name, entry point, ``module:attr``, ``file.py[:attr]``) to a method."""
+    """Resolve ``spec`` (name, entry point, ``module:attr``, ``file.py[:attr]``) to a method.
+
+    Only the registered ``oracle`` may declare ``needs_truth``; any other method that does
+    is refused (it would be handed the truth it is scored against).
+    """
     params = dict(params or {})
     names = registered()
     path_part, _, attr = spec.partition(":") if spec.count(":") == 1 else (spec, "", "")
+    source: Path | None = None
     if spec in names:
         obj, name = _from_module(names[spec]), spec
     elif path_part.endswith(".py"):
         obj, name = _from_file(Path(path_part), attr or None), Path(path_part).stem
+        source = Path(path_part)
     elif ":" in spec:
         obj, name = _from_module(spec), spec.split(":")[-1]
+        source = _module_source(obj)
     else:
         raise InputError(f"unknown method {spec!r}{did_you_mean(spec, list(names))}")
     method = _instantiate(obj, spec, params)
+    needs_truth = bool(getattr(method, "needs_truth", False))
+    if needs_truth and spec != TRUTH_METHOD:
+        raise InputError(
+            f"method {spec!r} declares needs_truth: only the registered {TRUTH_METHOD!r} may see the "
+            "truth it is scored against; remove needs_truth (a method gets a SceneInput)"
+        )
     doc = (inspect.getdoc(obj) or "").strip().splitlines()
     return LoadedMethod(
         name=name,
         spec=spec,
         method=method,
         version=str(getattr(method, "version", getattr(obj, "version", "0"))),
-        params={**dict(getattr(method, "params", {}) or {}), **params},
-        needs_truth=bool(getattr(method, "needs_truth", False)),
+        params={**_own_params(method, spec), **params},
+        needs_truth=needs_truth,
         description=doc[0] if doc else "",
+        user_params=params,
+        source_sha256=_sha256(source) if source is not None else None,
     )

@@ -149,3 +149,59 @@ def test_eval_bad_input(eval_suite, tmp_path, capsys):
         == 2
     )
     assert "dark_fraction" in capsys.readouterr().err
+
+
+def test_function_with_params_attribute_runs(eval_suite, tmp_path):
+    res = evaluate(f"{METHODS}:with_params", str(eval_suite), split="all", out=tmp_path, log=lambda m: None)
+    assert res.summary["n_failed"] == 0
+    assert json.loads((res.folder / "run.json").read_text())["method"]["params"] == {"window_m": 2.0}
+
+
+def test_only_the_registered_oracle_sees_truth(eval_suite, tmp_path):
+    with pytest.raises(InputError, match="only the registered 'oracle'"):
+        evaluate(f"{METHODS}:Cheater", str(eval_suite), out=tmp_path, log=lambda m: None)
+    with pytest.raises(InputError, match="needs_truth"):
+        load_method("hdabench.baselines.oracle:Oracle")
+    assert load_method("oracle").needs_truth
+
+
+BROKEN = "def method(scene):\n    raise ValueError('not yet')\n"
+FIXED = (
+    "import numpy as np\nfrom hdabench.method import Detection\n\n"
+    "def method(scene):\n    return Detection(np.ones(scene.shape, np.float32), ((5.0, 5.0, 1.0),))\n"
+)
+
+
+def test_all_failed_exits_nonzero_and_changed_source_is_a_new_run(eval_suite, tmp_path, capsys):
+    m = tmp_path / "mine.py"
+    m.write_text(BROKEN)
+    args = ["eval", str(m), "--suite", str(eval_suite), "--out", str(tmp_path / "r"), "--quiet"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "every scene failed" in err and "ValueError: not yet" in err
+    m.write_text(FIXED)  # the stored failures are not reused for another method source
+    assert main(args) == 2
+    assert "method source" in capsys.readouterr().err
+    assert main([*args, "--run", "fixed"]) == 0
+
+
+def test_retry_failed_reruns_only_the_failures(eval_suite, tmp_path, monkeypatch):
+    flag = tmp_path / "fail.flag"
+    flag.write_text("1")
+    m = tmp_path / "flaky.py"
+    m.write_text(
+        "import pathlib\nimport numpy as np\nfrom hdabench.method import Detection\n\n"
+        f"FLAG = pathlib.Path({str(flag)!r})\n\n"
+        "def method(scene):\n"
+        "    if FLAG.exists() and scene.id.endswith('e10'):\n        raise RuntimeError('transient')\n"
+        "    return Detection(np.ones(scene.shape, np.float32), ((5.0, 5.0, 1.0),))\n"
+    )
+    first = evaluate(str(m), str(eval_suite), split="all", out=tmp_path, log=lambda x: None)
+    assert 0 < first.summary["n_failed"] < 8
+    flag.unlink()
+    kept = evaluate(str(m), str(eval_suite), split="all", out=tmp_path, log=lambda x: None)
+    assert kept.summary["n_failed"] == first.summary["n_failed"]  # a resume keeps stored rows
+    again = evaluate(
+        str(m), str(eval_suite), split="all", out=tmp_path, log=lambda x: None, retry_failed=True
+    )
+    assert again.summary["n_failed"] == 0

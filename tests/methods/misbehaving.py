@@ -49,3 +49,20 @@ class Peeking:
         if hasattr(scene, "truth") or hasattr(scene, "rocks"):
             raise RuntimeError("method saw truth")
         return _ok(scene)
+
+
+def with_params(scene):
+    """A plain function with the optional ``params`` attribute (recorded in results)."""
+    return _ok(scene)
+
+
+with_params.params = {"window_m": 2.0}
+
+
+class Cheater:
+    """Declares needs_truth although it is not the registered oracle."""
+
+    needs_truth = True
+
+    def __call__(self, scene):
+        return Detection(scene.truth.safe.astype(np.float32))
