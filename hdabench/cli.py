@@ -75,6 +75,10 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("--shadow", help="0/1 shadow raster on the DEM grid")
     t.add_argument("--step", type=float, default=10.0, help="orientation step for pads (deg)")
     t.add_argument("--tile", type=int, default=1024, help="tile size for windowed processing (px)")
+    t.add_argument(
+        "--bbox", type=float, nargs=4, metavar=("W", "S", "E", "N"),
+        help="only this longitude/latitude box of the DEM (deg, east longitudes)",
+    )  # fmt: skip
     t.add_argument("--out", required=True, help="output GeoTIFF")
 
     b = sub.add_parser("build", parents=[quiet], help="build a suite of scenes into the data dir")
@@ -161,7 +165,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _cmd_truth(args: argparse.Namespace) -> int:
     from hdabench.landers import get_lander
-    from hdabench.truth.raster import truth_file
+    from hdabench.loaders.truth_file import truth_file
 
     lander = get_lander(args.lander, args.landers)
     if not Path(args.dem).exists():
@@ -170,8 +174,9 @@ def _cmd_truth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         s = truth_file(
-            args.dem, args.out, lander, args.definition, args.gsd, args.shadow, args.step, args.tile, progress
-        )
+            args.dem, args.out, lander, args.definition, args.gsd, args.shadow, args.step, args.tile,
+            progress, bbox=tuple(args.bbox) if args.bbox else None,
+        )  # fmt: skip
     finally:
         progress.close()
     if not args.quiet:
@@ -336,7 +341,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
             raise InputError(f"method {args.method!r} has no stage figure (draw_stages)")
         path = Path(args.scene)
         if path.is_file():
-            from hdabench.imageio import read_image
+            from hdabench.loaders.dem import read_image
 
             image, gsd = read_image(path, args.gsd)
             title, lander = path.name, args.lander

@@ -43,7 +43,7 @@ def write_demo(out: Path, lander_name: str, size: int, seed: int, quiet: bool = 
     from hdabench.crs import local_metric_crs
     from hdabench.errors import InputError
     from hdabench.landers import get_lander
-    from hdabench.truth.raster import truth_file
+    from hdabench.loaders.truth_file import truth_file
 
     if size < 64:
         raise InputError(f"--size must be at least 64 px, got {size}")

@@ -29,26 +29,21 @@ from typing import Any
 
 import numpy as np
 import rasterio
-from affine import Affine
-from hdabench.loaders.product import ProductInfo, lat_lon, open_product
+from hdabench.loaders.dem import open_dem
+from hdabench.loaders.product import ProductInfo, lat_lon
 from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
     Ortho,
     TileSpec,
-    bbox_region,
     grid_tiles,
     open_ortho,
     ortho_tile,
-    product_grid,
     read_tile,
-    scale_distortion,
     true_spacing,
     warp_tiles,
 )
 from numpy.typing import NDArray
-from rasterio.crs import CRS
-from rasterio.windows import Window
 
 from hdabench import __version__
 from hdabench.atomic import write_text_atomic
@@ -75,23 +70,6 @@ class IngestReport:
     folder: Path
     scenes: list[str]
     skipped_nodata: int
-
-
-@dataclass(frozen=True)
-class _Grid:
-    """A product's metric grid: CRS, transform of its posts, post spacing (m)."""
-
-    crs: CRS
-    transform: Affine
-    gsd_m: float
-    georeferenced: bool
-
-
-def _tiles(rows: int, cols: int, tile: int, overlap: int) -> list[Window]:
-    step = tile - overlap
-    starts_r = list(range(0, max(rows - tile, 0) + 1, step)) or [0]
-    starts_c = list(range(0, max(cols - tile, 0) + 1, step)) or [0]
-    return [Window(c, r, min(tile, cols - c), min(tile, rows - r)) for r in starts_r for c in starts_c]
 
 
 def terrain_class(name: str) -> TerrainClass:
@@ -249,8 +227,8 @@ def _product_scenes(
     no-data tiles skipped and of scenes an earlier run had already made."""
     entries: list[dict[str, Any]] = []
     skipped = resumed = 0
-    src, info, phys = open_product(plan.product)
-    with src:
+    with open_dem(plan.product, opts.gsd_m, kind=None) as dem:
+        src, info, phys = dem.src, dem.info, dem.phys
         image_info = ortho.info if ortho is not None else None
         elev, az, sun_source = _sun(info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
         hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
@@ -392,16 +370,12 @@ class _Plan:
 def _plan(product: str, opts: IngestOptions) -> _Plan:
     """Open a product, check it is a DEM fit for the options, and lay its tiles (nothing is
     read but the label)."""
-    src, info, _ = open_product(product)
-    with src:
-        if info.kind != "dem" and (info.format != "raster" or info.dtype in ("uint8", "int8")):
-            # a label that says image, or 8-bit pixels, is no DEM; an unlabelled raster of
-            # heights (a GeoTIFF DEM of any name) is taken as the user says
-            raise InputError(f"{product}: is an {info.kind}, not a DEM; pass it with --image")
-        grid = product_grid(src, info, product, opts.gsd_m)
-        region = bbox_region(src, grid, opts.bbox) if opts.bbox else None
-        warp = scale_distortion(src, grid) > DISTORTION_TOL
-        source_gsd = true_spacing(src, grid) if warp else grid.gsd_m
+    with open_dem(product, opts.gsd_m, opts.bbox) as dem:
+        src, grid = dem.src, dem.grid
+        region = dem.region if opts.bbox else None
+        warp = dem.scale_error > DISTORTION_TOL  # over the region used: a --bbox near the standard
+        # parallel of a global map stays on its own grid
+        source_gsd = true_spacing(src, grid, region) if warp else grid.gsd_m
         out_gsd = opts.target_gsd_m or source_gsd
         if opts.terrain is not None and opts.terrain.craters.body != grid.body:
             same = [tc.name for tc in TERRAIN_CLASSES if tc.craters.body == grid.body]

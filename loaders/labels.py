@@ -51,7 +51,8 @@ def _text(v: Any) -> str | None:
 def sniff(path: Path) -> str:
     """The label family of a file from its first bytes: PDS3, ISIS3, PDS4 or raster."""
     try:
-        head = path.read_bytes()[:2048]
+        with path.open("rb") as f:  # the first bytes only: never the whole product
+            head = f.read(2048)
     except OSError as err:
         raise InputError(f"{path}: cannot read ({err.strerror})") from None
     text = head.decode("latin-1", errors="replace").lstrip()

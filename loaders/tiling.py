@@ -75,12 +75,38 @@ def bbox_region(src: Any, grid: Grid, bbox: tuple[float, float, float, float]) -
     lats = np.concatenate([np.full(21, s), s + (n - s) * t, np.full(21, n), n - (n - s) * t])
     xs, ys = transform(geographic_crs(grid.body), grid.crs, lons, lats)
     inv = ~grid.transform
-    cols, rows = zip(*(inv @ (x, y) for x, y in zip(xs, ys, strict=True)), strict=True)
-    c0, c1 = max(min(cols), 0.0), min(max(cols), float(src.width))
-    r0, r1 = max(min(rows), 0.0), min(max(rows), float(src.height))
+    cols_t, rows_t = zip(*(inv @ (x, y) for x, y in zip(xs, ys, strict=True)), strict=True)
+    cols = _unwrap_columns(src, grid, np.asarray(cols_t, np.float64))
+    rows = np.asarray(rows_t, np.float64)
+    c0, c1 = max(float(cols.min()), 0.0), min(float(cols.max()), float(src.width))
+    r0, r1 = max(float(rows.min()), 0.0), min(float(rows.max()), float(src.height))
     if c1 <= c0 or r1 <= r0:
         raise InputError(f"{src.name}: --bbox {list(bbox)} does not overlap the product")
     return Region(r0, c0, r1 - r0, c1 - c0)
+
+
+def _unwrap_columns(src: Any, grid: Grid, cols: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Columns of a ring of points on a cylindrical map (x linear in longitude), moved by whole
+    turns of 360 deg onto the product: PROJ returns x within +-180 deg of the central
+    meridian, but a 0-360 global map centred on 180 E (LOLA, GLD100 cubes) stores x from 0 to
+    360 deg, so points east of its meridian would fall off it. Other projections: unchanged."""
+    t = grid.transform
+    if t.b != 0 or t.d != 0 or not grid.crs.is_projected:
+        return cols
+    try:
+        # around the projection's own meridian (x = 0), where nothing wraps
+        lon_m = float(transform(grid.crs, geographic_crs(grid.body), [0.0], [0.0])[0][0])
+        lon = [lon_m - 90.0, lon_m - 45.0, lon_m + 45.0, lon_m + 90.0]
+        xs = np.asarray(transform(geographic_crs(grid.body), grid.crs, lon, [0.0] * 4)[0], np.float64)
+    except Exception:  # PROJ cannot place the points: nothing to unwrap
+        return cols
+    half, quarter = xs[3] - xs[0], xs[2] - xs[1]
+    if not (np.isfinite(half) and abs(half) > 0 and abs(half - 2 * quarter) < 1e-6 * abs(half)):
+        return cols  # x is not linear in longitude: not cylindrical
+    period = abs(2.0 * half / t.a)  # columns per 360 deg
+    out = np.unwrap(cols, period=period)
+    turns = np.round((src.width / 2.0 - (out.min() + out.max()) / 2.0) / period)
+    return np.asarray(out + turns * period, np.float64)
 
 
 def _check_count(src: Any, n: float, tile: int, out_gsd: float) -> None:
@@ -177,19 +203,20 @@ def ground_spacing(
     return hav(0, 1), hav(2, 3)
 
 
-def scale_distortion(src: Any, grid: Grid) -> float:
+def scale_distortion(src: Any, grid: Grid, region: Region | None = None) -> float:
     """Largest relative error of the nominal post spacing against the true ground spacing,
-    over the corners, edge midpoints and centre of the product (inf for a rotated or
-    geographic grid)."""
+    over the corners, edge midpoints and centre of ``region`` (default: the product; inf
+    for a rotated or geographic grid)."""
     t = grid.transform
     if not grid.georeferenced:
         return 0.0
     if t.b != 0 or t.d != 0 or not grid.crs.is_projected:
         return math.inf
+    reg = region or full_region(src)
     nominal_x, nominal_y = grid.gsd_m, grid.gsd_m * abs(t.e) / abs(t.a)
     f = np.array([0.0, 0.5, 1.0])
-    cols = np.clip(np.repeat(f, 3) * src.width, 0.5, src.width - 0.5)
-    rows = np.clip(np.tile(f, 3) * src.height, 0.5, src.height - 0.5)
+    cols = np.clip(reg.col + np.repeat(f, 3) * reg.width, 0.5, src.width - 0.5)
+    rows = np.clip(reg.row + np.tile(f, 3) * reg.height, 0.5, src.height - 0.5)
     try:
         dx, dy = ground_spacing(grid.crs, t, grid.body, cols, rows)
     except Exception:  # a point PROJ cannot place (off the body): warp decides per tile
@@ -198,12 +225,41 @@ def scale_distortion(src: Any, grid: Grid) -> float:
     return float(worst) if np.isfinite(worst) else math.inf
 
 
-def true_spacing(src: Any, grid: Grid) -> float:
-    """The finer true ground spacing (m) of the source posts at the product centre."""
+def true_spacing(src: Any, grid: Grid, region: Region | None = None) -> float:
+    """The finer true ground spacing (m) of the source posts at the centre of ``region``
+    (default: the product)."""
     if not grid.georeferenced:
         return grid.gsd_m
-    dx, dy = ground_spacing(grid.crs, grid.transform, grid.body, src.width / 2.0, src.height / 2.0)
+    reg = region or full_region(src)
+    col, row = reg.col + reg.width / 2.0, reg.row + reg.height / 2.0
+    dx, dy = ground_spacing(grid.crs, grid.transform, grid.body, col, row)
     return float(min(dx[0], dy[0]))
+
+
+def tile_starts(n: int, tile: int, overlap: int) -> list[int]:
+    """Start offsets of tiles of ``tile`` px stepping by ``tile - overlap`` over ``n`` px;
+    the last tile is cut at the edge (at least one tile)."""
+    step = tile - overlap
+    if step < 1:
+        raise InputError(f"overlap {overlap} must be smaller than the tile ({tile} px)")
+    return list(range(0, max(n - tile, 0) + 1, step)) or [0]
+
+
+def tile_windows(
+    rows: int, cols: int, tile: int, overlap: int = 0, cover: bool = True
+) -> list[tuple[int, int, int, int]]:
+    """The one tile iterator: (row, col, height, width) of every tile over a rows x cols grid,
+    row-major, stepping by ``tile - overlap``. ``cover=True`` (``truth``): tiles cover the
+    grid, the last of a row or column cut at the edge; ``cover=False`` (``ingest``: scenes
+    of one size): only tiles that fit whole, or one cut tile where the grid is smaller."""
+    if cover:
+        step = tile - overlap
+        if step < 1:
+            raise InputError(f"overlap {overlap} must be smaller than the tile ({tile} px)")
+        starts_r, starts_c = list(range(0, rows, step)), list(range(0, cols, step))
+    else:
+        starts_r, starts_c = tile_starts(rows, tile, overlap), tile_starts(cols, tile, overlap)
+    return [(r, c, min(tile, rows - r), min(tile, cols - c)) for r in starts_r for c in starts_c]
 
 
 def grid_tiles(
@@ -219,16 +275,12 @@ def grid_tiles(
         raise InputError(f"{src.name}: only {rows} x {cols} px at {out_gsd:g} m; need 32 at least")
     step = tile - overlap
     _check_count(src, math.ceil(rows / step) * math.ceil(cols / step), tile, out_gsd)
-    starts_r = list(range(0, max(rows - tile, 0) + 1, step)) or [0]
-    starts_c = list(range(0, max(cols - tile, 0) + 1, step)) or [0]
     out = []
-    for r in starts_r:
-        for c in starts_c:
-            h, w = min(tile, rows - r), min(tile, cols - c)
-            r_src, c_src = reg.row + r / ratio, reg.col + c / ratio
-            tr = grid.transform @ Affine.translation(c_src, r_src) @ Affine.scale(1.0 / ratio)
-            window = (r_src, c_src, h / ratio, w / ratio)
-            out.append(TileSpec(round(r_src * ratio), round(c_src * ratio), grid.crs, tr, (h, w), window))
+    for r, c, h, w in tile_windows(rows, cols, tile, overlap, cover=False):
+        r_src, c_src = reg.row + r / ratio, reg.col + c / ratio
+        tr = grid.transform @ Affine.translation(c_src, r_src) @ Affine.scale(1.0 / ratio)
+        window = (r_src, c_src, h / ratio, w / ratio)
+        out.append(TileSpec(round(r_src * ratio), round(c_src * ratio), grid.crs, tr, (h, w), window))
     return out
 
 

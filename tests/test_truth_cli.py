@@ -10,13 +10,13 @@ import pytest
 import rasterio
 from affine import Affine
 from conftest import write_dem
+from hdabench.loaders.truth_file import truth_file
 from rasterio.crs import CRS
 
 from hdabench.cli import main
 from hdabench.demo import example_dem
 from hdabench.landers import get_lander
 from hdabench.truth import compute_truth
-from hdabench.truth.raster import truth_file
 
 
 def _only(path: Path) -> list[str]:
