@@ -28,7 +28,8 @@ from hdabench.landers import get_lander
 from hdabench.truth import compute_truth
 from hdabench.truth.reference import reference_truth
 
-GOALS_S = {"plane": 0.5, "pads": 2.0}
+# issue 10: pads <= 1.0 s on this 1024x1024 benchmark (1 Mpx/s); plane >= 4 Mpx/s
+GOALS_S = {"plane": 1024 * 1024 / 4e6, "pads": 1.0, "pads-v2": 1.0}
 
 
 def _best_of(fn, n: int = 3) -> float:
@@ -43,15 +44,16 @@ def _best_of(fn, n: int = 3) -> float:
 def bench_speed(size: int, crop_centres: int) -> None:
     lander = get_lander("nova-c")
     z = example_dem(size, 0.1, seed=0)
-    compute_truth(z[:128, :128], 0.1, lander, "plane")  # compile
-    compute_truth(z[:128, :128], 0.1, lander, "pads")
+    for definition in GOALS_S:  # compile
+        compute_truth(z[:128, :128], 0.1, lander, definition)
     rng = np.random.default_rng(0)
     print(f"truth for nova-c, {size}x{size} DEM at 0.1 m/px ({size * size / 1e6:.2f} Mpx), 2 threads")
     print(
-        f"{'definition':<10} {'fast_s':>8} {'goal_s':>7} {'brute_s/centre':>15} {'brute_est_s':>12} "
+        f"{'definition':<10} {'fast_s':>8} {'goal_s':>7} {'Mpx/s':>6} {'brute_s/centre':>15} "
+        f"{'brute_est_s':>12} "
         f"{'ratio':>8} {'max|dslope|':>12} {'max|drough|':>12} {'safe_mismatch':>13}"
     )
-    for definition in ("plane", "pads"):
+    for definition in GOALS_S:
         t_fast = _best_of(lambda d=definition: compute_truth(z, 0.1, lander, d))
         fast = compute_truth(z, 0.1, lander, definition)
         centres = [(int(r), int(c)) for r, c in rng.integers(20, size - 20, size=(crop_centres, 2))]
@@ -65,7 +67,8 @@ def bench_speed(size: int, crop_centres: int) -> None:
         mism = int((ref_safe != fast.safe[rr, cc]).sum())
         brute_total = t_ref * fast.valid.sum()
         print(
-            f"{definition:<10} {t_fast:8.3f} {GOALS_S[definition]:7.2f} {t_ref:15.2e} {brute_total:12.1f} "
+            f"{definition:<10} {t_fast:8.3f} {GOALS_S[definition]:7.2f} {size * size / 1e6 / t_fast:6.2f} "
+            f"{t_ref:15.2e} {brute_total:12.1f} "
             f"{brute_total / t_fast:7.0f}x {ds:12.2e} {dr:12.2e} {mism:>6}/{len(centres)}"
         )
 

@@ -70,7 +70,8 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("dem", help="DEM raster (any format rasterio reads), heights in metres")
     t.add_argument("--lander", required=True, help="lander profile name, or a .toml file with one profile")
     t.add_argument("--landers", help="TOML file of extra lander profiles")
-    t.add_argument("--definition", choices=("pads", "plane"), default="pads")
+    t.add_argument("--definition", choices=("pads", "pads-v2", "plane"), default="pads-v2",
+                   help="truth definition (pads = pads-v1, kept for suites built with it; docs/truth.md)")
     t.add_argument("--gsd", type=float, help="pixel size in metres (required for degree or missing CRS)")
     t.add_argument("--shadow", help="0/1 shadow raster on the DEM grid")
     t.add_argument("--step", type=float, default=10.0, help="orientation step for pads (deg)")
@@ -126,7 +127,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "as labels; needs --target-gsd finer than the DEM",
     )  # fmt: skip
     ig.add_argument("--seed", type=int, default=0, help="seed of the augmentation (default 0)")
-    ig.add_argument("--definition", choices=("pads", "plane"), default="pads", help="truth definition")
+    ig.add_argument(
+        "--definition", choices=("pads", "pads-v2", "plane"), default="pads-v2", help="truth definition"
+    )
     ig.add_argument(
         "--bbox", type=float, nargs=4, metavar=("W", "S", "E", "N"),
         help="only this longitude/latitude box of each product (deg, east longitudes)",

@@ -67,7 +67,7 @@ def write_demo(out: Path, lander_name: str, size: int, seed: int, quiet: bool = 
         nodata=float("nan"),
     ) as dst:
         dst.write(z, 1)
-    for definition in ("plane", "pads"):
+    for definition in ("plane", "pads-v2"):
         t0 = time.perf_counter()
         s = truth_file(dem_path, out / f"truth_{definition}.tif", lander, definition)
         if not quiet:

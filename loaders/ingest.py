@@ -120,7 +120,7 @@ def ingest(
     tile: int = 1024,
     overlap: int = 0,
     lander: str = "nova-c",
-    definition: str = "pads",
+    definition: str = "pads-v2",
     sun_elevation_deg: float | None = None,
     sun_azimuth_deg: float | None = None,
     max_nodata: float = 0.5,

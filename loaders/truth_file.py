@@ -61,7 +61,7 @@ def truth_file(
     dem_path: str | Path,
     out_path: str | Path,
     lander: LanderProfile,
-    definition: str = "pads",
+    definition: str = "pads-v2",
     gsd_m: float | None = None,
     shadow_path: str | Path | None = None,
     step_deg: float = DEFAULT_STEP_DEG,

@@ -30,7 +30,7 @@ def test_unknown_command_is_one_line_error(capsys):
 
 def test_demo_writes_dem_and_truth(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path), "--size", "128"]) == 0
-    for name in ("example_dem.tif", "truth_plane.tif", "truth_pads.tif"):
+    for name in ("example_dem.tif", "truth_plane.tif", "truth_pads-v2.tif"):
         with rasterio.open(tmp_path / name) as src:
             assert src.shape == (128, 128)
     assert "safe" in capsys.readouterr().out

@@ -34,7 +34,7 @@ def test_tiles_truth_and_provenance(tmp_path):
     s = read_scene(tmp_path / "suite" / "scenes" / rep.scenes[-1])
     r0, c0, h, w = s.provenance.params["window"]
     assert (r0, c0, h, w) == (160, 160, 200, 200)
-    ref = compute_truth(z[r0 : r0 + h, c0 : c0 + w], 0.1, get_lander("nova-c"), "pads")
+    ref = compute_truth(z[r0 : r0 + h, c0 : c0 + w], 0.1, get_lander("nova-c"), "pads-v2")
     np.testing.assert_array_equal(s.truth.safe, ref.safe)
     np.testing.assert_allclose(s.truth.dem_m, z[r0 : r0 + h, c0 : c0 + w])
     with rasterio.open(dem) as src:

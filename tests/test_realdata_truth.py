@@ -97,7 +97,7 @@ BIG = (
 )
 
 
-@pytest.mark.parametrize("definition", ["plane", "pads"])
+@pytest.mark.parametrize("definition", ["plane", "pads-v2", "pads"])
 def test_truth_and_ingest_agree_on_a_window_of_a_real_dem(tmp_path, definition):
     """One read path: the GLD100 cube (ISIS3, radius offset, 0-360 E global equirectangular)
     through `truth --bbox` and through `ingest --bbox` gives the same slope and roughness on
@@ -130,10 +130,11 @@ def test_truth_and_ingest_agree_on_a_window_of_a_real_dem(tmp_path, definition):
     assert g.shape[1] > 1000
     np.testing.assert_allclose(g[0], w[0], atol=1e-4)  # slope (deg)
     close = np.isclose(g[1], w[1], atol=0.01)  # roughness (m)
-    if definition == "plane":
+    if definition != "pads":
         assert close.all()
     else:
-        # pads: tiles and truth windows subtract different local datums before the float32
+        # pads-v1: tiles and truth windows subtract different local datums before the float32
         # kernel; on these 0.5 m-quantised heights a few centres have two resting facets tied
-        # within rounding, and the tie picks a different one (docs/truth.md)
+        # within rounding, and v1 takes the roughness of whichever wins (fixed in pads-v2;
+        # docs/truth.md)
         assert close.mean() > 0.995, close.mean()

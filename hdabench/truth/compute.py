@@ -40,8 +40,8 @@ from hdabench.landers import LanderProfile
 from hdabench.truth import kernels
 from hdabench.truth.footprint import disk_mask, disk_row_halfwidths, pad_layout
 
-DEFINITIONS = ("pads", "plane")
-DEFINITION_VERSIONS = {"plane": "plane-v1", "pads": "pads-v1"}
+DEFINITIONS = ("pads", "pads-v2", "plane")
+DEFINITION_VERSIONS = {"plane": "plane-v1", "pads": "pads-v1", "pads-v2": "pads-v2"}
 DEFAULT_STEP_DEG = 10.0
 MIN_FOOTPRINT_RADIUS_PX = 2.0
 _TIE_REL = 1e-4  # facet heights within this fraction of the pad height spread are ties
@@ -124,7 +124,7 @@ def truth_padded(
     if definition == "plane":
         slope, rough = _plane(zf, grid)
     else:
-        slope, rough = _pads(zf, grid, step_deg)
+        slope, rough = _pads(zf, grid, step_deg, worst_tie=definition == "pads-v2")
 
     safe = valid & (slope <= lander.max_slope_deg) & (rough <= lander.max_roughness_m)
     if lander.shadow_is_hazard and shadow_padded is not None:
@@ -140,7 +140,7 @@ def compute_truth(
     dem_m: NDArray[np.floating],
     gsd_m: float,
     lander: LanderProfile,
-    definition: str = "pads",
+    definition: str = "pads-v2",
     shadow: NDArray[np.bool_] | None = None,
     step_deg: float = DEFAULT_STEP_DEG,
 ) -> TruthMaps:
@@ -192,7 +192,7 @@ def _plane(zf: NDArray[np.float32], grid: FootprintGrid):  # type: ignore[no-unt
     return slope.astype(np.float32), rough.astype(np.float32)
 
 
-def _pads(zf: NDArray[np.float32], grid: FootprintGrid, step_deg: float):  # type: ignore[no-untyped-def]
+def _pads(zf: NDArray[np.float32], grid: FootprintGrid, step_deg: float, worst_tie: bool = False):  # type: ignore[no-untyped-def]
     h = grid.halo
     lay = pad_layout(grid.radius_px, grid.pad_radius_px, grid.n_pads, step_deg)
     half_w = disk_row_halfwidths(grid.radius_px)
@@ -202,13 +202,27 @@ def _pads(zf: NDArray[np.float32], grid: FootprintGrid, step_deg: float):  # typ
     h0 = np.empty((k, rows, cols), np.float32)
     gx = np.empty_like(h0)
     gy = np.empty_like(h0)
+    n2 = rows if worst_tie else 0
+    gx2 = np.empty((k, n2, cols), np.float32)
+    gy2 = np.empty_like(gx2)
+    has2 = np.empty((k, n2, cols), np.uint8)
     kernels.pad_planes(
-        zpad, h, lay.offsets, lay.carries, lay.solve, lay.at_pads, lay.triangles, _TIE_REL, h0, gx, gy
-    )
+        zpad, h, lay.offsets, lay.carries, lay.solve, lay.at_pads, lay.triangles, _TIE_REL, h0, gx, gy,
+        gx2, gy2, has2,
+    )  # fmt: skip
     g2 = (gx * gx + gy * gy) / np.float32(grid.gsd_m**2)
     cosk = (1.0 / np.sqrt(1.0 + g2)).astype(np.float32)
     slope = np.degrees(np.arctan(np.sqrt(g2.max(axis=0))))
 
     rough = np.empty((rows, cols), np.float32)
-    kernels.pads_roughness(zf, half_w, h0, gx, gy, cosk, rough)
+    if worst_tie:  # pads-v2: the first facets, then the second tied facets where there are any
+        g22 = (gx2 * gx2 + gy2 * gy2) / np.float32(grid.gsd_m**2)
+        cos2 = (1.0 / np.sqrt(1.0 + g22)).astype(np.float32)
+        use = np.concatenate([np.ones_like(has2), has2])
+        kernels.pads_roughness(
+            zf, half_w, np.concatenate([h0, h0]), np.concatenate([gx, gx2]), np.concatenate([gy, gy2]),
+            np.concatenate([cosk, cos2]), use, False, rough,
+        )  # fmt: skip
+    else:
+        kernels.pads_roughness(zf, half_w, h0, gx, gy, cosk, np.empty((k, 0, 0), np.uint8), True, rough)
     return slope.astype(np.float32), rough

@@ -32,6 +32,12 @@ def _acc_up(row, off, base, a, dx, acc, n):  # type: ignore[no-untyped-def]
         acc[jj] = max(acc[jj], row[off + jj] - base[jj] - a[jj] * dx)
 
 
+@njit(fastmath=True, inline="always")
+def _row_max(row, off, a, dx, acc, n):  # type: ignore[no-untyped-def]
+    for jj in range(n):
+        acc[jj] = max(acc[jj], row[off + jj] - a[jj] * dx)
+
+
 @njit(cache=True, parallel=True, fastmath=True)
 def max_residual(z, half_w, c, a, b, absolute, out):  # type: ignore[no-untyped-def]
     """Max over the disk of ``z - (c + a*dx + b*dy)`` (or of its absolute value).
@@ -63,7 +69,7 @@ def max_residual(z, half_w, c, a, b, absolute, out):  # type: ignore[no-untyped-
 
 
 @njit(cache=True, parallel=True, fastmath=True)
-def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy):  # type: ignore[no-untyped-def]
+def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy, gx2, gy2, has2):  # type: ignore[no-untyped-def]
     """Resting plane at every centre for every orientation (upper-convex-hull facet).
 
     ``zpad`` is the pad-disk maximum of the padded heights. For orientation k the
@@ -75,7 +81,12 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy):
     plane, ``at_pads``) the steepest is kept. The tolerance scales with the
     heights, so scaling z scales the result exactly.
     Writes h0 (plane height at the centre), gx, gy (per pixel) of shape (k, rows, cols).
+    When ``gx2`` has rows (``pads-v2``), it and ``gy2`` get the gradient of a second tied
+    hull facet with another plane (the centre on a hull edge: the lander may rock onto
+    either facet) and ``has2`` is 1 there (0 where there is none); with zero rows they are
+    not written (``pads-v1``). (No NaN flags: fastmath assumes there are none.)
     """
+    second = gx2.shape[1] > 0
     n_orient = pad_off.shape[0]
     n_pads = pad_off.shape[1]
     n_tri = tri.shape[0]
@@ -118,6 +129,17 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy):
             yk = gy[k, i]
             xk[:] = 0.0
             yk[:] = 0.0
+            if second:
+                sx = gx2[k, i]
+                sy = gy2[k, i]
+                s2 = has2[k, i]
+                sx[:] = 0.0
+                sy[:] = 0.0
+                s2[:] = 0
+            else:  # unused (never written: ``second`` is false)
+                sx = bg
+                sy = bg
+                s2 = np.zeros(1, np.uint8)
             for t in range(n_tri):
                 if not carries[k, t]:
                     continue
@@ -145,6 +167,15 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy):
                     px = s[1, 0] * ha + s[1, 1] * hb + s[1, 2] * hc
                     py = s[2, 0] * ha + s[2, 1] * hb + s[2, 2] * hc
                     g = px * px + py * py
+                    if second and bg[j] >= 0.0:  # another tied facet was found before this one
+                        same = abs(px - xk[j]) + abs(py - yk[j]) <= np.float32(1e-5) * (
+                            abs(px) + abs(py) + abs(xk[j]) + abs(yk[j])
+                        ) + np.float32(1e-12)
+                        if not same:
+                            if g > bg[j]:  # the old steepest becomes the second facet
+                                sx[j], sy[j], s2[j] = xk[j], yk[j], 1
+                            elif s2[j] == 0 or g > sx[j] * sx[j] + sy[j] * sy[j]:
+                                sx[j], sy[j], s2[j] = px, py, 1
                     if g > bg[j]:
                         bg[j] = g
                         xk[j] = px
@@ -167,37 +198,65 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy):
 
 
 @njit(cache=True, parallel=True, fastmath=True)
-def pads_roughness(z, half_w, h0, gx, gy, cosk, out):  # type: ignore[no-untyped-def]
-    """Worst case over orientations of the perpendicular terrain height above the plane.
+def pads_roughness(z, half_w, h0, gx, gy, cosk, use, exact_v1, out):  # type: ignore[no-untyped-def]
+    """Worst case over planes of the perpendicular terrain height above the plane.
 
-    For orientation k the value at a centre is ``cosk[k] * max_disk(z - plane_k)``,
-    clipped at 0; ``out`` gets the maximum over k. All orientations advance together
-    so each disk row of ``z`` is read once per run of centres.
+    Plane k at a centre is ``h0[k] + gx[k] dx + gy[k] dy``; its value there is
+    ``cosk[k] * max_disk(z - plane_k)``, clipped at 0; ``out`` gets the maximum over k.
+    All planes advance together so each disk row of ``z`` is read once per run of centres.
+    ``use`` (uint8, like h0) marks where a plane counts; with zero rows every plane counts.
+    A plane that counts nowhere in a run of centres is skipped there. ``exact_v1`` keeps the
+    summation order of pads-v1 (its stored truth is reproduced bit for bit); otherwise the
+    row offset of each plane is taken out of the inner loop (faster, equal to rounding).
     """
     r = (half_w.shape[0] - 1) // 2
     n_orient = h0.shape[0]
     n_rows, n_cols = out.shape
+    masked = use.shape[1] > 0
     for i in prange(n_rows):
         acc = np.empty((n_orient, PAD_CHUNK), np.float32)
-        base = np.empty((n_orient, PAD_CHUNK), np.float32)
+        rmax = np.empty((n_orient, PAD_CHUNK), np.float32)
         grad = np.empty((n_orient, PAD_CHUNK), np.float32)
+        live = np.ones(n_orient, np.bool_)
         for j0 in range(0, n_cols, PAD_CHUNK):
             n = min(PAD_CHUNK, n_cols - j0)
             acc[:] = -np.inf
             for k in range(n_orient):
                 grad[k, :n] = gx[k, i, j0 : j0 + n]
+                if masked:
+                    live[k] = False
+                    for jj in range(n):
+                        if use[k, i, j0 + jj] != 0:
+                            live[k] = True
             for q in range(2 * r + 1):
                 w = half_w[q]
                 dy = np.float32(q - r)
-                for k in range(n_orient):
-                    for jj in range(n):
-                        base[k, jj] = h0[k, i, j0 + jj] + gy[k, i, j0 + jj] * dy
                 row = z[i + q]
-                for dx in range(-w, w + 1):
+                if exact_v1:  # pads-v1's own float32 rounding, kept bit for bit (built suites)
                     for k in range(n_orient):
-                        _acc_up(row, j0 + r + dx, base[k], grad[k], np.float32(dx), acc[k], n)
+                        for jj in range(n):
+                            rmax[k, jj] = h0[k, i, j0 + jj] + gy[k, i, j0 + jj] * dy
+                    for dx in range(-w, w + 1):
+                        for k in range(n_orient):
+                            _acc_up(row, j0 + r + dx, rmax[k], grad[k], np.float32(dx), acc[k], n)
+                    continue
+                # per row: rmax_k = max_dx (z - gx_k dx); the plane's row offset h0 + gy dy is
+                # constant along the row, so it is subtracted once per row, not per pixel
+                rmax[:, :n] = -np.inf
+                for dx in range(-w, w + 1):
+                    fdx = np.float32(dx)
+                    off = j0 + r + dx
+                    for k in range(n_orient):
+                        if live[k]:
+                            _row_max(row, off, grad[k], fdx, rmax[k], n)
+                for k in range(n_orient):
+                    if live[k]:
+                        for jj in range(n):
+                            v = rmax[k, jj] - (h0[k, i, j0 + jj] + gy[k, i, j0 + jj] * dy)
+                            acc[k, jj] = max(acc[k, jj], v)
             for jj in range(n):
                 m = np.float32(0.0)
                 for k in range(n_orient):
-                    m = max(m, acc[k, jj] * cosk[k, i, j0 + jj])
+                    if live[k] and (not masked or use[k, i, j0 + jj] != 0):
+                        m = max(m, acc[k, jj] * cosk[k, i, j0 + jj])
                 out[i, j0 + jj] = m

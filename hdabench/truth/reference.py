@@ -59,38 +59,37 @@ def reference_truth(
                 for dy, dx in lay.offsets[k]:
                     hp = z[i + dy + pad_disk[:, 0], j + dx + pad_disk[:, 1]].max()
                     pts.append((dx * gsd_m, -dy * gsd_m, hp))
-                p, q, c = _upper_facet(np.array(pts))
-                cosb = 1.0 / np.sqrt(1 + p * p + q * q)
-                worst_s = max(worst_s, float(np.degrees(np.arccos(cosb))))
-                worst_r = max(worst_r, float(np.max(zs - (p * x + q * y + c)) * cosb))
+                facets = _upper_facets(np.array(pts))
+                if definition != "pads-v2":
+                    facets = facets[:1]  # pads-v1: the steepest tied facet only
+                for p, q, c in facets:
+                    cosb = 1.0 / np.sqrt(1 + p * p + q * q)
+                    worst_s = max(worst_s, float(np.degrees(np.arccos(cosb))))
+                    worst_r = max(worst_r, float(np.max(zs - (p * x + q * y + c)) * cosb))
             slopes[n], roughs[n] = worst_s, worst_r
     return slopes, roughs
 
 
-def _upper_facet(pts: NDArray[np.float64]) -> tuple[float, float, float]:
-    """Plane z = p x + q y + c of the upper-hull facet above (0, 0); steepest on ties."""
+def _upper_facets(pts: NDArray[np.float64]) -> list[tuple[float, float, float]]:
+    """Planes z = p x + q y + c of the upper-hull facets above (0, 0), steepest first: one,
+    or two or more tied ones when (0, 0) lies on a hull edge (within 1e-9 m)."""
     try:
         hull = ConvexHull(pts)
     except QhullError:  # coplanar contacts: the plane through all of them
         g = np.column_stack([pts[:, 0], pts[:, 1], np.ones(len(pts))])
         (p, q, c), *_ = np.linalg.lstsq(g, pts[:, 2], rcond=None)
-        return float(p), float(q), float(c)
-    best: tuple[float, float, float] | None = None
-    best_h = -np.inf
+        return [(float(p), float(q), float(c))]
+    found: list[tuple[float, float, float]] = []
     for (a, b, cz, d), simplex in zip(hull.equations, hull.simplices, strict=True):
         if cz <= 1e-12:  # not an upward facet
             continue
-        tri = pts[simplex]
-        if not _contains(tri[:, :2]):
-            continue
-        p, q, c = -a / cz, -b / cz, -d / cz
-        if c > best_h + 1e-9 or (
-            c >= best_h - 1e-9 and best is not None and p * p + q * q > best[0] ** 2 + best[1] ** 2
-        ):
-            best, best_h = (p, q, c), max(c, best_h)
-    if best is None:
+        if _contains(pts[simplex][:, :2]):
+            found.append((-a / cz, -b / cz, -d / cz))
+    if not found:
         raise RuntimeError("no upper hull facet above the centre")
-    return best
+    top = max(c for _, _, c in found)
+    tied = [f for f in found if f[2] >= top - 1e-9]
+    return sorted(tied, key=lambda f: -(f[0] ** 2 + f[1] ** 2))
 
 
 def _contains(tri: NDArray[np.float64]) -> bool:
