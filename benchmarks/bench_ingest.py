@@ -1,6 +1,6 @@
 """Benchmark of ``hdabench ingest`` on a DEM much larger than one tile: peak memory and time.
 
-    .venv/bin/python benchmarks/bench_ingest.py [--size 6144] [--tile 1024] [--target-gsd G]
+    .venv/bin/python benchmarks/bench_ingest.py [--size 12000] [--tile 1024] [--target-gsd G]
 
 Writes a SIZE x SIZE float32 tiled GeoTIFF DEM (fractal terrain, in strips, never whole in
 memory), then runs ``hdabench ingest`` on it in a child process, and the same on a product
@@ -53,7 +53,7 @@ def _peak_rss_mb(code: str) -> tuple[float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--size", type=int, default=6144)
+    ap.add_argument("--size", type=int, default=12000)
     ap.add_argument("--tile", type=int, default=1024)
     ap.add_argument("--gsd", type=float, default=1.0)
     ap.add_argument("--target-gsd", type=float, default=None)
@@ -75,9 +75,9 @@ def main() -> None:
     one, big = runs["one tile"][0] - base_mb, runs["big"][0] - base_mb
     print(f"ingest of a {a.size}x{a.size} float32 DEM ({dem_mb:.0f} MB, {n_tiles} tiles of {a.tile} px)")
     print(f"against a product of one tile; peak RSS above the interpreter's {base_mb:.0f} MB")
-    print(f"{'figure':<32} {'big':>8} {'one tile':>9} {'ratio':>6}")
-    print(f"{'peak RSS MB':<32} {big:8.0f} {one:9.0f} {big / one:6.2f}")
-    print(f"{'peak RSS / DEM size':<32} {big / dem_mb:8.2f}")
+    print(f"{'figure':<32} {'big':>8} {'one tile':>9} {'ratio':>6} {'goal':>8}")
+    print(f"{'peak RSS MB':<32} {big:8.0f} {one:9.0f} {big / one:6.2f} {'<= 1.10':>8}")
+    print(f"{'peak RSS / DEM size':<32} {big / dem_mb:8.2f} {'':>9} {'':>6} {'< 1':>8}")
     print(f"{'time per tile s':<32} {runs['big'][1] / n_tiles:8.2f} {runs['one tile'][1]:9.2f}")
 
 

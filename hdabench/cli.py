@@ -16,7 +16,23 @@ from hdabench import __version__
 from hdabench.errors import HdabenchError, InputError
 
 
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows ``(default: X)`` for options that have a default value (not for None or flags)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        d = action.default  # identity: 0 and 0.0 are defaults worth showing, False is a flag
+        if d is None or d is False or d is argparse.SUPPRESS or (isinstance(d, list) and not d):
+            return action.help
+        return super()._get_help_string(action)
+
+
 class _Parser(argparse.ArgumentParser):
+    """Errors raise InputError (one line, exit 2); help shows every option's default."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(message)
 
@@ -83,18 +99,18 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="output GeoTIFF")
 
     b = sub.add_parser("build", parents=[quiet], help="build a suite of scenes into the data dir")
-    b.add_argument("suite", nargs="?", default="synth-moon-v1")
+    b.add_argument("suite", nargs="?", default="synth-moon-v1", help="suite name (hdabench list suites)")
     b.add_argument("--out", help="suite folder (default: $HDABENCH_DATA/suites/SUITE)")
-    b.add_argument("--workers", type=int, default=0, help="parallel processes (default: all CPUs)")
+    b.add_argument("--workers", type=int, default=0, help="parallel processes (0: all CPUs)")
     b.add_argument("--seed", type=int, help="draw a different, equally valid suite")
 
     e = sub.add_parser("eval", parents=[quiet], help="evaluate a method on a suite")
     e.add_argument("method", help="registered name, entry point, module:attr, or file.py[:attr]")
     e.add_argument("--suite", default="synth-moon-v1", help="suite name (data dir) or suite folder")
-    e.add_argument("--split", default="test", choices=("train", "val", "test", "all"))
+    e.add_argument("--split", default="test", choices=("train", "val", "test", "all"), help="scenes to run")
     e.add_argument("--track", default="2d", help="inputs the method may use (2d; sequence and lidar later)")
     e.add_argument("--workers", type=int, default=1, help="parallel method processes")
-    e.add_argument("--out", default="results", help="results root (default ./results)")
+    e.add_argument("--out", default="results", help="results root")
     e.add_argument("--run", default="default", help="run name; re-running the same name resumes")
     e.add_argument("--limit", type=int, help="only the first N scenes (marks the run partial)")
     e.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="method parameter")
@@ -103,8 +119,8 @@ def _build_parser() -> argparse.ArgumentParser:
     )
 
     lb = sub.add_parser("leaderboard", parents=[quiet], help="rank evaluated methods")
-    lb.add_argument("results", nargs="*", default=["results"], help="result folders (default ./results)")
-    lb.add_argument("--format", default="md", choices=("md", "html", "csv"))
+    lb.add_argument("results", nargs="*", default=["results"], help="result folders")
+    lb.add_argument("--format", default="md", choices=("md", "html", "csv"), help="output format")
     lb.add_argument("--out", help="write to this file instead of stdout")
 
     sh = sub.add_parser("show", parents=[quiet], help="figure of one scene")
@@ -114,7 +130,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--stages", action="store_true", help="the method's intermediate stages")
     sh.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="method parameter")
     sh.add_argument("--gsd", type=float, help="pixel size (m) for an image raster without a metric CRS")
-    sh.add_argument("--lander", default="nova-c", help="lander for an image raster (default nova-c)")
+    sh.add_argument("--lander", default="nova-c", help="lander for an image raster")
 
     ig = sub.add_parser("ingest", parents=[quiet], help="real DEM products -> a suite of tiled scenes")
     ig.add_argument("products", nargs="+", help="DEM products (PDS3, PDS4, ISIS3, GeoTIFF, ...)")
@@ -126,7 +142,7 @@ def _build_parser() -> argparse.ArgumentParser:
         help="add the sub-resolution craters and rocks of a synthetic terrain class (e.g. rocky-mare) "
         "as labels; needs --target-gsd finer than the DEM",
     )  # fmt: skip
-    ig.add_argument("--seed", type=int, default=0, help="seed of the augmentation (default 0)")
+    ig.add_argument("--seed", type=int, default=0, help="seed of the augmentation")
     ig.add_argument(
         "--definition", choices=("pads", "pads-v2", "plane"), default="pads-v2", help="truth definition"
     )
@@ -136,9 +152,21 @@ def _build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     ig.add_argument("--tile", type=int, default=1024, help="tile size (px)")
     ig.add_argument("--overlap", type=int, default=0, help="pixels shared by neighbouring tiles")
-    ig.add_argument("--lander", default="nova-c")
-    ig.add_argument("--sun-elevation", type=float, help="deg, when the label has no sun geometry")
-    ig.add_argument("--sun-azimuth", type=float, help="deg clockwise from north")
+    ig.add_argument("--lander", default="nova-c", help="lander profile name, or a .toml file with one")
+    ig.add_argument(
+        "--sun-elevation", type=float,
+        help="sun elevation (deg); default: the labels' incidence, else 10 (printed when used)",
+    )  # fmt: skip
+    ig.add_argument(
+        "--sun-azimuth", type=float,
+        help="sun azimuth (deg clockwise from north); default: the labels', else 270 (printed)",
+    )  # fmt: skip
+    ig.add_argument("--name", help="suite name (default: ingest-<first product>)")
+    ig.add_argument(
+        "--splits", metavar="TRAIN,VAL,TEST",
+        help="split the scenes by these fractions (e.g. 0.5,0.25,0.25); default: all in test",
+    )  # fmt: skip
+    ig.add_argument("--split-seed", type=int, default=0, help="seed of the split permutation")
     ig.add_argument("--out", required=True, help="suite folder")
 
     fe = sub.add_parser("fetch", parents=[quiet], help="download the products a recipe lists (resumable)")
@@ -157,12 +185,12 @@ def _build_parser() -> argparse.ArgumentParser:
     ls.add_argument("--landers", help="TOML file of extra lander profiles")
 
     d = sub.add_parser(
-        "demo", parents=[quiet], help="generate an example DEM and compute its truth (the main job for now)"
+        "demo", parents=[quiet], help="generate an example DEM and compute its truth with both definitions"
     )
     d.add_argument("--out", default="out/demo", help="output folder")
-    d.add_argument("--lander", default="nova-c")
-    d.add_argument("--size", type=int, default=1024)
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--lander", default="nova-c", help="lander profile")
+    d.add_argument("--size", type=int, default=1024, help="DEM size (px)")
+    d.add_argument("--seed", type=int, default=0, help="terrain seed")
     return p
 
 
@@ -281,8 +309,23 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         seed=args.seed,
         bbox=tuple(args.bbox) if args.bbox else None,
         log=(lambda m: None) if args.quiet else print,
+        name=args.name,
+        splits=_parse_splits(args.splits),
+        split_seed=args.split_seed,
     )
     return 0
+
+
+def _parse_splits(text: str | None) -> tuple[float, float, float] | None:
+    if text is None:
+        return None
+    try:
+        parts = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--splits {text!r}: expected three numbers TRAIN,VAL,TEST") from None
+    if len(parts) != 3:
+        raise InputError(f"--splits {text!r}: expected three numbers TRAIN,VAL,TEST")
+    return (parts[0], parts[1], parts[2])
 
 
 def _cmd_fetch(args: argparse.Namespace) -> int:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,7 +50,7 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import InputError, did_you_mean
 from hdabench.landers import LanderProfile, get_lander
-from hdabench.render.photometry import reflectance
+from hdabench.render.nadir import RENDERER_VERSION, render_nadir
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
 from hdabench.scene_io import sha256_file, write_scene
@@ -60,7 +61,8 @@ from hdabench.truth import compute_truth
 from hdabench.truth.compute import DEFINITION_VERSIONS, footprint_grid
 
 GENERATOR = "hdabench.loaders.ingest"
-CACHE_MB = 64  # GDAL block cache during an ingest
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+CACHE_MB = 16  # GDAL block cache during an ingest: a few blocks around one tile window
 
 
 @dataclass(frozen=True)
@@ -103,7 +105,8 @@ class IngestOptions:
     ) -> str:
         """What makes a product's scenes: a rerun with the same key finds them done."""
         return hashlib.sha256(json.dumps({
-            "version": __version__, "sources": sources, "lander": self.lander.to_dict(),
+            "version": __version__, "renderer": RENDERER_VERSION, "sources": sources,
+            "lander": self.lander.to_dict(),
             "definition": self.definition, "tile": self.tile, "overlap": self.overlap,
             "target_gsd_m": self.target_gsd_m, "gsd_m": self.gsd_m, "seed": self.seed,
             "augment": self.terrain.name if self.terrain else None, "n_product": n_product, "sun": sun,
@@ -129,9 +132,21 @@ def ingest(
     seed: int = 0,
     log: Callable[[str], None] = print,
     bbox: tuple[float, float, float, float] | None = None,
+    name: str | None = None,
+    splits: tuple[float, float, float] | None = None,
+    split_seed: int = 0,
 ) -> IngestReport:
     """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring);
-    ``bbox`` (west, south, east, north; deg) limits it to part of each product."""
+    ``bbox`` (west, south, east, north; deg) limits it to part of each product. ``name``
+    names the suite (default ``ingest-<first product>``). ``splits`` (train, val, test
+    fractions summing to 1) assigns scenes to splits by a permutation seeded with
+    ``split_seed``; without it every scene is in the test split."""
+    if splits is not None and (
+        len(splits) != 3 or min(splits) < 0 or abs(sum(splits) - 1.0) > 1e-6
+    ):
+        raise InputError(f"--splits needs three fractions train,val,test that sum to 1, got {splits}")
+    if name is not None and not _NAME.match(name):
+        raise InputError(f"--name {name!r}: use 1-64 of [A-Za-z0-9._-], starting alphanumeric")
     if tile < 32:
         raise InputError(f"--tile must be at least 32 px, got {tile}")
     if not 0 <= overlap < tile:
@@ -148,11 +163,31 @@ def ingest(
     # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
     # memory grows with the product. A few tiles' worth is all windowed reads need.
     with rasterio.Env(GDAL_CACHEMAX=CACHE_MB):
-        return _ingest([str(p) for p in products], Path(out), opts, log)
+        return _ingest([str(p) for p in products], Path(out), opts, log, _Naming(name, splits, split_seed))
+
+
+@dataclass(frozen=True)
+class _Naming:
+    """What only the suite.json gets: its name and the split of every scene."""
+
+    name: str | None
+    splits: tuple[float, float, float] | None
+    split_seed: int
+
+    def assign(self, ids: list[str]) -> dict[str, list[str]]:
+        """train / val / test ids: all test, or a seeded permutation cut by the fractions."""
+        if self.splits is None:
+            return {"train": [], "val": [], "test": list(ids)}
+        order = np.random.default_rng(self.split_seed).permutation(len(ids))
+        n_train = round(self.splits[0] * len(ids))
+        n_val = round(self.splits[1] * len(ids))
+        of = {ids[i]: ("train" if k < n_train else "val" if k < n_train + n_val else "test")
+              for k, i in enumerate(order)}  # fmt: skip
+        return {s: [i for i in ids if of[i] == s] for s in ("train", "val", "test")}
 
 
 def _ingest(
-    products: list[str], folder: Path, opts: IngestOptions, log: Callable[[str], None]
+    products: list[str], folder: Path, opts: IngestOptions, log: Callable[[str], None], naming: _Naming
 ) -> IngestReport:
     if (folder / "suite.json").exists():
         meta = json.loads((folder / "suite.json").read_text(encoding="utf-8"))
@@ -161,9 +196,16 @@ def _ingest(
     # every product is opened and planned before anything is written: a bad one fails the
     # ingest with its own message and leaves the folder as it was
     plans = [_plan(p, opts) for p in products]
+    for plan in plans:
+        if opts.target_gsd_m is not None and plan.source_gsd / opts.target_gsd_m > 10:
+            log(
+                f"warning: {plan.product}: --target-gsd {opts.target_gsd_m:g} m upsamples its "
+                f"{plan.source_gsd:.3g} m posts {plan.source_gsd / opts.target_gsd_m:.0f}x: the terrain "
+                "between posts is interpolated (and, with --augment, synthetic), not measured"
+            )
     ortho = open_ortho(opts.image) if opts.image else None
     try:
-        return _write_suite(products, folder, plans, opts, ortho, log)
+        return _write_suite(products, folder, plans, opts, ortho, log, naming)
     finally:
         if ortho is not None:
             ortho.src.close()
@@ -171,7 +213,7 @@ def _ingest(
 
 def _write_suite(
     products: list[str], folder: Path, plans: list[_Plan], opts: IngestOptions, ortho: Ortho | None,
-    log: Callable[[str], None],
+    log: Callable[[str], None], naming: _Naming,
 ) -> IngestReport:  # fmt: skip
     """Write every product's scenes and the suite.json (all checks done)."""
     image_sha = sha256_file(Path(opts.image)) if opts.image else None
@@ -185,17 +227,29 @@ def _write_suite(
         if stem in stems:  # two products of the same name: keep their scene ids apart
             stem = f"{stem}-{n_product}"
         stems.add(stem)
-        got, n_skipped, n_resumed = _product_scenes(plan, n_product, stem, opts, ortho, image_sha, scenes_dir)
+        got, n_skipped, n_resumed = _product_scenes(
+            plan, n_product, stem, opts, ortho, image_sha, scenes_dir, log
+        )
         entries += got
         skipped += n_skipped
         resumed += n_resumed
     if not entries:
         raise InputError(f"no tile with at most {opts.max_nodata:.0%} no-data in {', '.join(products)}")
     ids = [str(e["id"]) for e in entries]
-    digest = hashlib.sha256("".join(str(e["scene_sha256"]) for e in entries).encode()).hexdigest()
+    split_ids = naming.assign(ids)
+    of = {i: s for s, members in split_ids.items() for i in members}
+    for e in entries:
+        e["split"] = of[str(e["id"])]
+    text = "".join(str(e["scene_sha256"]) for e in entries)
+    if naming.splits is not None:  # the split membership is part of what the suite is
+        text += json.dumps(split_ids, sort_keys=True)
+    digest = hashlib.sha256(text.encode()).hexdigest()
+    if opts.terrain is not None and not any(_n_features(scenes_dir / i) for i in ids):
+        log(f"warning: --augment {opts.terrain.name} added no crater or rock to any scene "
+            "(the DEM's posts are already finer than its features)")  # fmt: skip
     meta = {
         "format": "hdabench-suite-1",
-        "name": f"ingest-{Path(products[0]).stem.lower()}",
+        "name": naming.name or f"ingest-{Path(products[0]).stem.lower()}",
         "generator": GENERATOR,
         "generator_version": __version__,
         "seed": opts.seed if opts.terrain is not None else None,
@@ -205,7 +259,9 @@ def _write_suite(
         "augment": opts.terrain.name if opts.terrain is not None else None,
         "complete": True,
         "scenes": entries,
-        "splits": {"train": [], "val": [], "test": ids},
+        "splits": split_ids,
+        "split_fractions": list(naming.splits) if naming.splits is not None else None,
+        "split_seed": naming.split_seed if naming.splits is not None else None,
         "sha256": digest,
         "skipped_nodata_tiles": skipped,
     }
@@ -219,9 +275,19 @@ def _write_suite(
     return IngestReport(folder, ids, skipped)
 
 
+def _n_features(scene_dir: Path) -> int:
+    """Craters plus rocks recorded for a written scene (from its scene.json)."""
+    try:
+        aug = json.loads((scene_dir / "scene.json").read_text(encoding="utf-8"))["provenance"]["params"]
+        aug = aug.get("augment") or {}
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
+    return int(aug.get("n_craters", 0)) + int(aug.get("n_rocks", 0))
+
+
 def _product_scenes(
     plan: _Plan, n_product: int, stem: str, opts: IngestOptions, ortho: Ortho | None,
-    image_sha: str | None, scenes_dir: Path,
+    image_sha: str | None, scenes_dir: Path, log: Callable[[str], None],
 ) -> tuple[list[dict[str, Any]], int, int]:  # fmt: skip
     """Write the scenes of one product; returns their suite entries and the counts of
     no-data tiles skipped and of scenes an earlier run had already made."""
@@ -231,6 +297,11 @@ def _product_scenes(
         src, info, phys = dem.src, dem.info, dem.phys
         image_info = ortho.info if ortho is not None else None
         elev, az, sun_source = _sun(info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
+        defaults = [f"{what} {v:g} deg" for what, v in (("elevation", elev), ("azimuth", az))
+                    if sun_source[what] == "default"]  # fmt: skip
+        if defaults:
+            log(f"{plan.product}: no sun geometry in the label(s); using the default sun "
+                f"{', '.join(defaults)} (set --sun-elevation / --sun-azimuth)")  # fmt: skip
         hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
         key = opts.key(hashes, n_product, (elev, az), image_sha)
         terrain = "real" if opts.terrain is None else f"real+{opts.terrain.name}"
@@ -248,6 +319,7 @@ def _product_scenes(
             params = {
                 "ingest_key": key, "source_sha256": hashes, "window": [_px(v) for v in spec.window],
                 "tiling": plan.mode, "source_gsd_m": plan.source_gsd, "image": opts.image,
+                "renderer": None if ortho is not None else RENDERER_VERSION,
                 "sun_source": sun_source,
             }  # fmt: skip
             sources = tuple(s for s in (info.product_id, Path(plan.product).name) if s)
@@ -280,7 +352,7 @@ def _tile_scene(
     img = (
         ortho_tile(ortho, spec.transform, spec.crs, dem.shape)
         if ortho is not None
-        else _render(filled, gsd, elev, az, shadow)
+        else render_nadir(filled, gsd, 90.0 - elev, az, shadow, rng)
     )
     cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
     lat, lon = lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
@@ -397,9 +469,3 @@ def _plan(product: str, opts: IngestOptions) -> _Plan:
         mode = "native" if out_gsd == grid.gsd_m else "resample"
         tiles = grid_tiles(src, grid, out_gsd, opts.tile, opts.overlap, region)
         return _Plan(product, grid, mode, out_gsd, source_gsd, tiles)
-
-
-def _render(dem: np.ndarray, gsd: float, elev: float, az: float, shadow: np.ndarray) -> np.ndarray:
-    img = reflectance(dem, gsd, 90.0 - elev, az, "lunar-lambert", 0.12)
-    img[shadow] = 0.0
-    return np.clip(img / 0.25, 0.0, 1.0).astype(np.float32)

@@ -304,21 +304,33 @@ def inspect(path: str | Path, block: int = 2048) -> ProductInfo:
 def format_info(info: ProductInfo) -> str:
     """Human-readable lines, like gdalinfo for planetary products."""
     unit = " m (height)" if info.kind == "dem" else ""
-    crs = (info.crs.split('"')[1] if info.crs and '"' in info.crs else info.crs) or "none"
+    crs = (info.crs.split('"')[1] if info.crs and '"' in info.crs else info.crs) or "none (not map-projected)"
+    gsd = (
+        f"gsd {info.gsd_m:g} m"
+        if info.gsd_m is not None
+        else "gsd unknown (no metric CRS or map scale: pass --gsd METRES to truth, ingest or show)"
+    )
+    if info.scale == 1.0 and info.offset == 0.0 and info.reference_m == 0.0:
+        mapping = "  value = stored DN (the product gives no scale or offset)"
+    else:
+        mapping = f"  value = DN x {info.scale:g} + {info.offset:g}" + (
+            f" - {info.reference_m:g} (reference radius)" if info.reference_m else ""
+        )
+    known = [f"{k} {v}" for k, v in (("product", info.product_id), ("mission", info.mission),
+             ("instrument", info.instrument), ("target", info.target)) if v]  # fmt: skip
     lines = [
         f"{info.path}",
-        f"  format {info.format} (GDAL {info.driver}), {info.kind}, {info.shape[0]} x {info.shape[1]} px, "
-        f"{info.bands} band(s), {info.dtype}",
-        f"  body {info.body or '?'}, CRS {crs}, gsd {info.gsd_m if info.gsd_m is not None else '?'} m"
+        f"  format {info.format} (GDAL {info.driver}), {info.kind}, {info.shape[0]} rows x "
+        f"{info.shape[1]} columns, {info.bands} band(s), {info.dtype}",
+        f"  body {info.body or 'unknown'}, CRS {crs}, {gsd}"
         + (
             f", centre {info.center_lat_deg:.4f} N {info.center_lon_deg:.4f} E"
             if info.center_lat_deg is not None and info.center_lon_deg is not None
             else ""
         ),
         f"  values {info.min} .. {info.max}{unit}, no-data {info.nodata_fraction:.1%}",
-        f"  value = DN x {info.scale:g} + {info.offset:g} - {info.reference_m:g}",
-        f"  product {info.product_id or '?'}, mission {info.mission or '?'}, "
-        f"instrument {info.instrument or '?'}, target {info.target or '?'}",
+        mapping,
+        "  " + (", ".join(known) if known else "no product id, mission, instrument or target in the label"),
     ]
     if any(v is not None for v in (info.incidence_deg, info.emission_deg, info.phase_deg)):
         lines.append(

@@ -126,3 +126,37 @@ def test_rerun_resumes_and_changed_options_recompute(tmp_path):
     ingest([dem], out, tile=200, lander="alhat", log=msgs.append)  # another lander: all recomputed
     assert "(0 already done)" in msgs[-1]
     assert read_scene(out / "scenes" / first.scenes[0]).lander == "alhat"
+
+
+def test_rendered_images_use_the_one_renderer_and_defaults_are_said(tmp_path):
+    """A flat DEM rendered without noise would be one grey level; the one renderer (albedo
+    field, sensor noise) gives texture like synthetic scenes; the default sun is printed."""
+    dem = write_dem(tmp_path / "flat.tif", np.zeros((256, 256), np.float32))
+    logs: list[str] = []
+    rep = ingest([dem], tmp_path / "s", tile=256, log=logs.append)
+    s = read_scene(tmp_path / "s" / "scenes" / rep.scenes[0])
+    assert s.image.std() > 0.003 and 0.02 < s.image.mean() < 0.5  # flat ground at 10 deg sun: dim
+    assert s.provenance.params["renderer"] == "nadir-1"
+    assert any("default sun elevation 10 deg, azimuth 270 deg" in m for m in logs), logs
+
+
+def test_splits_and_name(tmp_path):
+    z = example_dem(512, 0.1, seed=3)
+    dem = write_dem(tmp_path / "d.tif", z)
+    argv = ["ingest", str(dem), "--tile", "128", "--splits", "0.5,0.25,0.25", "--name", "my-site", "--quiet"]
+    assert main([*argv, "--split-seed", "4", "--out", str(tmp_path / "a")]) == 0
+    a = json.loads((tmp_path / "a" / "suite.json").read_text())
+    assert a["name"] == "my-site"
+    assert [len(a["splits"][k]) for k in ("train", "val", "test")] == [8, 4, 4]
+    assert {e["split"] for e in a["scenes"]} == {"train", "val", "test"}
+    assert main([*argv, "--split-seed", "1", "--out", str(tmp_path / "b")]) == 0
+    b = json.loads((tmp_path / "b" / "suite.json").read_text())
+    assert a["splits"] != b["splits"] and a["sha256"] != b["sha256"]  # membership is part of the suite
+    assert main([*argv[:3], "--tile", "128", "--splits", "0.5,0.5,0.5", "--out", str(tmp_path / "c")]) == 2
+
+
+def test_upsampling_more_than_10x_warns(tmp_path):
+    dem = write_dem(tmp_path / "c.tif", example_dem(64, 1.0, seed=1), gsd=1.0)
+    logs: list[str] = []
+    ingest([dem], tmp_path / "s", tile=256, target_gsd_m=0.05, log=logs.append)
+    assert any("upsamples" in m and "20x" in m for m in logs), logs

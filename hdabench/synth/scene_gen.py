@@ -17,11 +17,9 @@ from hdabench import __version__
 from hdabench.crs import local_metric_crs
 from hdabench.errors import HdabenchError
 from hdabench.landers import get_lander
-from hdabench.render.photometry import reflectance
-from hdabench.render.sensor import Sensor, expose
+from hdabench.render.nadir import render_nadir
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import Provenance, Scene, SceneInput, Sun, TruthLayers
-from hdabench.synth.fractal import fractal_surface
 from hdabench.synth.terrain import TerrainClass, generate_terrain
 from hdabench.truth import compute_truth
 from hdabench.truth.compute import DEFINITION_VERSIONS
@@ -76,12 +74,7 @@ def generate_scene(spec: SceneSpec) -> Scene:
         azimuth = float(rng.uniform(0.0, 360.0))
         dem = terrain.dem_m
         shadow = cast_shadows(dem, spec.gsd_m, incidence, azimuth)
-        # albedo: 0.12 (mare-like normal albedo) with 8 % smooth fractal variation
-        a = fractal_surface(dem.shape, 1.0, 45.0, 0.9, rng).astype(np.float64)
-        albedo = np.clip(0.12 * (1.0 + 0.08 * (a - a.mean()) / max(a.std(), 1e-12)), 0.06, 0.2)
-        radiance = reflectance(dem, spec.gsd_m, incidence, azimuth, "lunar-lambert", albedo)
-        radiance[shadow] = 0.0
-        image = expose(radiance, Sensor(), rng)
+        image = render_nadir(dem, spec.gsd_m, incidence, azimuth, shadow, rng)
         truth = compute_truth(dem, spec.gsd_m, lander, spec.definition, shadow=shadow)
         if float(p_safe_map(truth.safe, spec.gsd_m, lander.dispersion_sigma_m).max()) >= MIN_P_SAFE:
             break

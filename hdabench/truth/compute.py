@@ -211,18 +211,21 @@ def _pads(zf: NDArray[np.float32], grid: FootprintGrid, step_deg: float, worst_t
         gx2, gy2, has2,
     )  # fmt: skip
     g2 = (gx * gx + gy * gy) / np.float32(grid.gsd_m**2)
-    cosk = (1.0 / np.sqrt(1.0 + g2)).astype(np.float32)
     slope = np.degrees(np.arctan(np.sqrt(g2.max(axis=0))))
+    cosk = g2  # in place: 1 / sqrt(1 + g^2), no second array of the orientations' size
+    cosk += 1.0
+    np.sqrt(cosk, out=cosk)
+    np.reciprocal(cosk, out=cosk)
 
     rough = np.empty((rows, cols), np.float32)
-    if worst_tie:  # pads-v2: the first facets, then the second tied facets where there are any
-        g22 = (gx2 * gx2 + gy2 * gy2) / np.float32(grid.gsd_m**2)
-        cos2 = (1.0 / np.sqrt(1.0 + g22)).astype(np.float32)
-        use = np.concatenate([np.ones_like(has2), has2])
-        kernels.pads_roughness(
-            zf, half_w, np.concatenate([h0, h0]), np.concatenate([gx, gx2]), np.concatenate([gy, gy2]),
-            np.concatenate([cosk, cos2]), use, False, rough,
-        )  # fmt: skip
+    if worst_tie:  # pads-v2: the second tied facets count too, where there are any
+        cos2 = gx2 * gx2
+        cos2 += gy2 * gy2
+        cos2 /= np.float32(grid.gsd_m**2)
+        cos2 += 1.0
+        np.sqrt(cos2, out=cos2)
+        np.reciprocal(cos2, out=cos2)
+        kernels.pads_roughness(zf, half_w, h0, gx, gy, cosk, gx2, gy2, cos2, has2, False, rough)
     else:
-        kernels.pads_roughness(zf, half_w, h0, gx, gy, cosk, np.empty((k, 0, 0), np.uint8), True, rough)
+        kernels.pads_roughness(zf, half_w, h0, gx, gy, cosk, gx2, gy2, gx2, has2, True, rough)
     return slope.astype(np.float32), rough

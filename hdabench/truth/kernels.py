@@ -198,65 +198,83 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy, 
 
 
 @njit(cache=True, parallel=True, fastmath=True)
-def pads_roughness(z, half_w, h0, gx, gy, cosk, use, exact_v1, out):  # type: ignore[no-untyped-def]
+def pads_roughness(z, half_w, h0, gx, gy, cosk, gx2, gy2, cos2, has2, exact_v1, out):  # type: ignore[no-untyped-def]
     """Worst case over planes of the perpendicular terrain height above the plane.
 
-    Plane k at a centre is ``h0[k] + gx[k] dx + gy[k] dy``; its value there is
-    ``cosk[k] * max_disk(z - plane_k)``, clipped at 0; ``out`` gets the maximum over k.
-    All planes advance together so each disk row of ``z`` is read once per run of centres.
-    ``use`` (uint8, like h0) marks where a plane counts; with zero rows every plane counts.
-    A plane that counts nowhere in a run of centres is skipped there. ``exact_v1`` keeps the
-    summation order of pads-v1 (its stored truth is reproduced bit for bit); otherwise the
-    row offset of each plane is taken out of the inner loop (faster, equal to rounding).
+    Plane k at a centre is ``h0[k] + gx[k] dx + gy[k] dy`` (k < K, the orientations); its
+    value there is ``cosk[k] * max_disk(z - plane_k)``, clipped at 0; ``out`` gets the
+    maximum over the planes. With ``gx2`` of K rows (``pads-v2``) the second tied facets
+    ``h0[k] + gx2[k] dx + gy2[k] dy`` count too, where ``has2[k]`` is 1 (a run of centres
+    without any skips them). All planes advance together so each disk row of ``z`` is read
+    once per run of centres. ``exact_v1`` keeps the summation order of pads-v1 (its stored
+    truth is reproduced bit for bit); otherwise each plane's row offset is taken out of the
+    inner loop (faster, equal to rounding).
     """
     r = (half_w.shape[0] - 1) // 2
     n_orient = h0.shape[0]
+    second = gx2.shape[1] > 0
+    n_planes = 2 * n_orient if second else n_orient
     n_rows, n_cols = out.shape
-    masked = use.shape[1] > 0
     for i in prange(n_rows):
-        acc = np.empty((n_orient, PAD_CHUNK), np.float32)
-        rmax = np.empty((n_orient, PAD_CHUNK), np.float32)
-        grad = np.empty((n_orient, PAD_CHUNK), np.float32)
-        live = np.ones(n_orient, np.bool_)
+        acc = np.empty((n_planes, PAD_CHUNK), np.float32)
+        rmax = np.empty((n_planes, PAD_CHUNK), np.float32)
+        grad = np.empty((n_planes, PAD_CHUNK), np.float32)
+        grady = np.empty((n_planes, PAD_CHUNK), np.float32)
+        hh = np.empty((n_planes, PAD_CHUNK), np.float32)
+        cc = np.empty((n_planes, PAD_CHUNK), np.float32)
+        live = np.ones(n_planes, np.bool_)
         for j0 in range(0, n_cols, PAD_CHUNK):
             n = min(PAD_CHUNK, n_cols - j0)
             acc[:] = -np.inf
-            for k in range(n_orient):
-                grad[k, :n] = gx[k, i, j0 : j0 + n]
-                if masked:
-                    live[k] = False
+            for p in range(n_planes):
+                k = p % n_orient
+                if p < n_orient:
+                    grad[p, :n] = gx[k, i, j0 : j0 + n]
+                    grady[p, :n] = gy[k, i, j0 : j0 + n]
+                    cc[p, :n] = cosk[k, i, j0 : j0 + n]
+                else:
+                    live[p] = False
                     for jj in range(n):
-                        if use[k, i, j0 + jj] != 0:
-                            live[k] = True
+                        if has2[k, i, j0 + jj] != 0:
+                            live[p] = True
+                    grad[p, :n] = gx2[k, i, j0 : j0 + n]
+                    grady[p, :n] = gy2[k, i, j0 : j0 + n]
+                    for jj in range(n):  # a centre without a second facet: the first again
+                        if has2[k, i, j0 + jj] == 0:
+                            grad[p, jj] = gx[k, i, j0 + jj]
+                            grady[p, jj] = gy[k, i, j0 + jj]
+                            cc[p, jj] = cosk[k, i, j0 + jj]
+                        else:
+                            cc[p, jj] = cos2[k, i, j0 + jj]
+                hh[p, :n] = h0[k, i, j0 : j0 + n]
             for q in range(2 * r + 1):
                 w = half_w[q]
                 dy = np.float32(q - r)
                 row = z[i + q]
                 if exact_v1:  # pads-v1's own float32 rounding, kept bit for bit (built suites)
-                    for k in range(n_orient):
+                    for p in range(n_planes):
                         for jj in range(n):
-                            rmax[k, jj] = h0[k, i, j0 + jj] + gy[k, i, j0 + jj] * dy
+                            rmax[p, jj] = hh[p, jj] + grady[p, jj] * dy
                     for dx in range(-w, w + 1):
-                        for k in range(n_orient):
-                            _acc_up(row, j0 + r + dx, rmax[k], grad[k], np.float32(dx), acc[k], n)
+                        for p in range(n_planes):
+                            _acc_up(row, j0 + r + dx, rmax[p], grad[p], np.float32(dx), acc[p], n)
                     continue
-                # per row: rmax_k = max_dx (z - gx_k dx); the plane's row offset h0 + gy dy is
+                # per row: rmax_p = max_dx (z - gx_p dx); the plane's row offset h0 + gy dy is
                 # constant along the row, so it is subtracted once per row, not per pixel
                 rmax[:, :n] = -np.inf
                 for dx in range(-w, w + 1):
                     fdx = np.float32(dx)
                     off = j0 + r + dx
-                    for k in range(n_orient):
-                        if live[k]:
-                            _row_max(row, off, grad[k], fdx, rmax[k], n)
-                for k in range(n_orient):
-                    if live[k]:
+                    for p in range(n_planes):
+                        if live[p]:
+                            _row_max(row, off, grad[p], fdx, rmax[p], n)
+                for p in range(n_planes):
+                    if live[p]:
                         for jj in range(n):
-                            v = rmax[k, jj] - (h0[k, i, j0 + jj] + gy[k, i, j0 + jj] * dy)
-                            acc[k, jj] = max(acc[k, jj], v)
+                            acc[p, jj] = max(acc[p, jj], rmax[p, jj] - (hh[p, jj] + grady[p, jj] * dy))
             for jj in range(n):
                 m = np.float32(0.0)
-                for k in range(n_orient):
-                    if live[k] and (not masked or use[k, i, j0 + jj] != 0):
-                        m = max(m, acc[k, jj] * cosk[k, i, j0 + jj])
+                for p in range(n_planes):
+                    if live[p]:
+                        m = max(m, acc[p, jj] * cc[p, jj])
                 out[i, j0 + jj] = m
