@@ -50,6 +50,7 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import InputError, did_you_mean
 from hdabench.landers import LanderProfile, get_lander
+from hdabench.memory import release_freed_memory
 from hdabench.render.nadir import RENDERER_VERSION, render_nadir
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
@@ -326,6 +327,8 @@ def _product_scenes(
             rng = np.random.default_rng([opts.seed, n_product, k])
             scene = _tile_scene(sid, dem, spec, plan, opts, ortho, (elev, az), sources, params, rng)
             entries.append(_entry(write_scene(scene, scenes_dir), terrain, elev))
+            del scene, dem
+            release_freed_memory()
     return entries, skipped, resumed
 
 

@@ -36,6 +36,7 @@ from rasterio.windows import Window
 from hdabench.atomic import atomic_path
 from hdabench.errors import InputError
 from hdabench.landers import LanderProfile
+from hdabench.memory import release_freed_memory
 from hdabench.truth.compute import (
     DEFAULT_STEP_DEG,
     DEFINITION_VERSIONS,
@@ -135,6 +136,8 @@ def _truth_file(  # type: ignore[no-untyped-def]
                     dst.write(bands, window=Window(c, r, w, h))
                     n_valid += int(tm.valid.sum())
                     n_safe += int(tm.safe.sum())
+                    del tm, bands, z
+                    release_freed_memory()
                     if progress is not None:
                         progress(done + 1, len(windows))
             if n_valid == 0:

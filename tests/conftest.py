@@ -47,11 +47,29 @@ def alhat() -> LanderProfile:
     return get_lander("alhat")
 
 
-@pytest.fixture(scope="session")
-def eval_suite(tmp_path_factory):
-    """A small built variant of synth-moon-v1 (8 scenes of 384 px) shared by eval tests."""
-    from hdabench.suites import MOON_CLASSES, build_suite
+# the one small variant of synth-moon-v1 the tests build (8 scenes of 384 px: 2 classes x 2 sun
+# elevations x 2 replicates), once per session, shared by the build, eval and baseline tests
+MINI = {"size": 384, "replicates": 2, "sun_elevations_deg": (10.0, 20.0)}
 
-    out = tmp_path_factory.mktemp("eval_suite") / "synth-moon-v1"
-    override = {"size": 384, "replicates": 2, "sun_elevations_deg": (10.0, 20.0), "classes": MOON_CLASSES[:2]}
-    return build_suite("synth-moon-v1", out, workers=1, log=lambda m: None, _override=override)
+
+def mini_override():  # type: ignore[no-untyped-def]
+    from hdabench.suites import MOON_CLASSES
+
+    return {**MINI, "classes": MOON_CLASSES[1:3]}
+
+
+@pytest.fixture(scope="session")
+def mini_build(tmp_path_factory):
+    """(folder, build log) of the shared small suite."""
+    from hdabench.suites import build_suite
+
+    out = tmp_path_factory.mktemp("suite") / "synth-moon-v1"
+    logs: list[str] = []
+    build_suite("synth-moon-v1", out, workers=1, log=logs.append, _override=mini_override())
+    return out, logs
+
+
+@pytest.fixture(scope="session")
+def eval_suite(mini_build):
+    """The shared small suite's folder (eval and baseline tests)."""
+    return mini_build[0]

@@ -156,7 +156,7 @@ def test_splits_and_name(tmp_path):
 
 
 def test_upsampling_more_than_10x_warns(tmp_path):
-    dem = write_dem(tmp_path / "c.tif", example_dem(64, 1.0, seed=1), gsd=1.0)
+    dem = write_dem(tmp_path / "c.tif", example_dem(64, 1.0, seed=1)[:24, :24], gsd=1.0)
     logs: list[str] = []
-    ingest([dem], tmp_path / "s", tile=256, target_gsd_m=0.05, log=logs.append)
-    assert any("upsamples" in m and "20x" in m for m in logs), logs
+    ingest([dem], tmp_path / "s", tile=256, target_gsd_m=0.08, log=logs.append)
+    assert any("upsamples" in m and "posts 12x" in m for m in logs), logs

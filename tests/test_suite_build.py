@@ -7,24 +7,21 @@ import json
 import numpy as np
 import pytest
 import rasterio
+from conftest import mini_override
 
 from hdabench.cli import main
 from hdabench.errors import InputError
 from hdabench.landers import get_lander
 from hdabench.scene_io import read_scene
-from hdabench.suites import MOON_CLASSES, build_suite, get_suite
+from hdabench.suites import build_suite, get_suite
 from hdabench.truth.dispersion import p_safe_map
 
-# a small variant of synth-moon-v1 for tests: 2 classes x 2 sun elevations, 384 px
-MINI = {"size": 384, "replicates": 2, "sun_elevations_deg": (10.0, 20.0), "classes": MOON_CLASSES[1:3]}
+MINI = mini_override()
 
 
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("suite") / "a"
-    logs: list[str] = []
-    build_suite("synth-moon-v1", out, workers=1, log=logs.append, _override=MINI)
-    return out, logs
+@pytest.fixture
+def built(mini_build):
+    return mini_build
 
 
 def test_suite_json_lists_scenes_splits_and_hashes(built):
@@ -52,14 +49,15 @@ def test_every_scene_has_a_safe_site_and_labels(built):
         assert s.provenance.generator == "hdabench.synth"
 
 
-def test_build_is_deterministic_and_seed_changes_it(built, tmp_path):
-    out, _ = built
-    again = build_suite("synth-moon-v1", tmp_path / "b", workers=2, _override=MINI)
-    a = json.loads((out / "suite.json").read_text())
-    b = json.loads((again / "suite.json").read_text())
+def test_build_is_deterministic_and_seed_changes_it(tmp_path):
+    small = {**MINI, "replicates": 1, "classes": MINI["classes"][:1]}  # 2 scenes
+    a_dir = build_suite("synth-moon-v1", tmp_path / "a", workers=1, _override=small)
+    b_dir = build_suite("synth-moon-v1", tmp_path / "b", workers=2, _override=small)  # other processes
+    a = json.loads((a_dir / "suite.json").read_text())
+    b = json.loads((b_dir / "suite.json").read_text())
     assert a["sha256"] == b["sha256"]
     assert [s["scene_sha256"] for s in a["scenes"]] == [s["scene_sha256"] for s in b["scenes"]]
-    other = build_suite("synth-moon-v1", tmp_path / "c", seed=99, _override={**MINI, "replicates": 1})
+    other = build_suite("synth-moon-v1", tmp_path / "c", seed=99, _override=small)
     c = json.loads((other / "suite.json").read_text())
     assert c["seed"] == 99
     first = {s["id"]: s["scene_sha256"] for s in a["scenes"]}
