@@ -236,6 +236,23 @@ def lroc_nac_dtm_geotiff(folder: Path, size: int = 48) -> tuple[Path, np.ndarray
     return path, np.where(z == HIRISE_NULL, np.nan, z).astype(np.float64)
 
 
+def _lola_image(lines: int, samples: int, indent: str) -> str:
+    """The IMAGE object of a LOLA LDEM label (heights as DN x 0.5 above the radius OFFSET)."""
+    body = f"""OBJECT = IMAGE
+  NAME = HEIGHT
+  LINES = {lines}
+  LINE_SAMPLES = {samples}
+  SAMPLE_TYPE = LSB_INTEGER
+  SAMPLE_BITS = 16
+  UNIT = METER
+  SCALING_FACTOR = 0.5
+  OFFSET = 1737400.
+  DESCRIPTION = "Each sample represents height relative to a reference radius (OFFSET) and is
+    generated using preliminary LOLA data."
+END_OBJECT = IMAGE"""
+    return "".join(f"{indent}{line}\n" for line in body.splitlines())
+
+
 def lola_ldem(folder: Path, ppd: int = 1) -> tuple[Path, np.ndarray]:
     """LOLA LDEM_<ppd> (LRO-L-LOLA-4-GDR-V1.0): detached PDS3 label, LSB_INTEGER DN with
     SCALING_FACTOR 0.5 and OFFSET 1737400 (the lunar radius), simple cylindrical 0-360 E.
@@ -258,19 +275,7 @@ INSTRUMENT_HOST_NAME = "LUNAR RECONNAISSANCE ORBITER"
 INSTRUMENT_NAME = "LUNAR ORBITER LASER ALTIMETER"
 INSTRUMENT_ID = "LOLA"
 TARGET_NAME = MOON
-OBJECT = IMAGE
-  NAME = HEIGHT
-  LINES = {lines}
-  LINE_SAMPLES = {samples}
-  SAMPLE_TYPE = LSB_INTEGER
-  SAMPLE_BITS = 16
-  UNIT = METER
-  SCALING_FACTOR = 0.5
-  OFFSET = 1737400.
-  DESCRIPTION = "Each sample represents height relative to a reference radius (OFFSET) and is
-    generated using preliminary LOLA data."
-END_OBJECT = IMAGE
-OBJECT = IMAGE_MAP_PROJECTION
+{_lola_image(lines, samples, "")}OBJECT = IMAGE_MAP_PROJECTION
   MAP_PROJECTION_TYPE = "SIMPLE CYLINDRICAL"
   A_AXIS_RADIUS = 1737.4 <KM>
   B_AXIS_RADIUS = 1737.4 <KM>
@@ -354,17 +359,7 @@ OBJECT = UNCOMPRESSED_FILE
   RECORD_BYTES = {samples * 2}
   FILE_RECORDS = {lines}
   ^IMAGE = "{name}.IMG"
-  OBJECT = IMAGE
-    NAME = HEIGHT
-    LINES = {lines}
-    LINE_SAMPLES = {samples}
-    SAMPLE_TYPE = LSB_INTEGER
-    SAMPLE_BITS = 16
-    UNIT = METER
-    SCALING_FACTOR = 0.5
-    OFFSET = 1737400.
-  END_OBJECT = IMAGE
-END_OBJECT = UNCOMPRESSED_FILE
+{_lola_image(lines, samples, "  ")}END_OBJECT = UNCOMPRESSED_FILE
 OBJECT = IMAGE_MAP_PROJECTION
   MAP_PROJECTION_TYPE = "SIMPLE CYLINDRICAL"
   A_AXIS_RADIUS = 1737.4 <KM>
