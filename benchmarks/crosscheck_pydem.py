@@ -75,23 +75,17 @@ def _midpoint_circle(radius: int) -> np.ndarray:
 def pad_sets(placement: str, orientations: str) -> np.ndarray:
     """Pad offsets (n_orient, 4, 2) as (drow, dcol) for a choice of placement and orientations."""
     circle = _midpoint_circle(14)
-    n = len(circle)
-    if orientations == "pydem":
-        angles = np.array([math.atan2(c, -r) for r, c in circle])  # azimuth of each circle point
-    else:
-        angles = np.radians(np.arange(0.0, 90.0, 10.0))
+    circle_az = np.array([math.atan2(c, -r) for r, c in circle])  # azimuth of each circle point
+    angles = circle_az if orientations == "pydem" else np.radians(np.arange(0.0, 90.0, 10.0))
     out = []
     for a in angles:
         az = a + np.arange(4) * np.pi / 2
-        if placement == "pydem":
-            # the circle point nearest each pad azimuth
-            circ_az = np.array([math.atan2(c, -r) for r, c in circle])
-            idx = [int(np.argmin(np.abs(np.angle(np.exp(1j * (circ_az - b)))))) for b in az]
+        if placement == "pydem":  # the circle point nearest each pad azimuth
+            idx = [int(np.argmin(np.abs(np.angle(np.exp(1j * (circle_az - b)))))) for b in az]
             out.append(circle[idx])
         else:
             ring = 15.0 - 1.5
             out.append(np.stack([np.trunc(-ring * np.cos(az)), np.trunc(ring * np.sin(az))], axis=1))
-    del n
     return np.asarray(out, np.int64)
 
 

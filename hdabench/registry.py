@@ -116,8 +116,6 @@ def _module_source(obj: Any) -> Path | None:
 
 def _own_params(method: Any, spec: str) -> dict[str, Any]:
     raw = getattr(method, "params", None) or {}
-    if callable(raw) and not isinstance(raw, dict):
-        raw = raw()
     try:
         return dict(raw)
     except (TypeError, ValueError):

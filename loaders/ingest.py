@@ -223,17 +223,19 @@ def _write_suite(
     entries: list[dict[str, Any]] = []
     skipped = resumed = 0
     stems: set[str] = set()
+    features = 0  # craters and rocks added by --augment, over all scenes
     for n_product, plan in enumerate(plans):
         stem = Path(plan.product).stem.lower().replace("_", "-").replace(".", "-")[:40]
         if stem in stems:  # two products of the same name: keep their scene ids apart
             stem = f"{stem}-{n_product}"
         stems.add(stem)
-        got, n_skipped, n_resumed = _product_scenes(
+        got, n_skipped, n_resumed, n_feat = _product_scenes(
             plan, n_product, stem, opts, ortho, image_sha, scenes_dir, log
         )
         entries += got
         skipped += n_skipped
         resumed += n_resumed
+        features += n_feat
     if not entries:
         raise InputError(f"no tile with at most {opts.max_nodata:.0%} no-data in {', '.join(products)}")
     ids = [str(e["id"]) for e in entries]
@@ -245,7 +247,7 @@ def _write_suite(
     if naming.splits is not None:  # the split membership is part of what the suite is
         text += json.dumps(split_ids, sort_keys=True)
     digest = hashlib.sha256(text.encode()).hexdigest()
-    if opts.terrain is not None and not any(_n_features(scenes_dir / i) for i in ids):
+    if opts.terrain is not None and features == 0:
         log(f"warning: --augment {opts.terrain.name} added no crater or rock to any scene "
             "(the DEM's posts are already finer than its features)")  # fmt: skip
     meta = {
@@ -276,26 +278,17 @@ def _write_suite(
     return IngestReport(folder, ids, skipped)
 
 
-def _n_features(scene_dir: Path) -> int:
-    """Craters plus rocks recorded for a written scene (from its scene.json)."""
-    try:
-        aug = json.loads((scene_dir / "scene.json").read_text(encoding="utf-8"))["provenance"]["params"]
-        aug = aug.get("augment") or {}
-    except (OSError, ValueError, KeyError, TypeError):
-        return 0
-    return int(aug.get("n_craters", 0)) + int(aug.get("n_rocks", 0))
-
-
 def _product_scenes(
     plan: _Plan, n_product: int, stem: str, opts: IngestOptions, ortho: Ortho | None,
     image_sha: str | None, scenes_dir: Path, log: Callable[[str], None],
-) -> tuple[list[dict[str, Any]], int, int]:  # fmt: skip
+) -> tuple[list[dict[str, Any]], int, int, int]:  # fmt: skip
     """Write the scenes of one product; returns their suite entries and the counts of
-    no-data tiles skipped and of scenes an earlier run had already made."""
+    no-data tiles skipped, of scenes an earlier run had already made, and of the craters
+    and rocks ``--augment`` added to them."""
     entries: list[dict[str, Any]] = []
-    skipped = resumed = 0
-    with open_dem(plan.product, opts.gsd_m, kind=None) as dem:
-        src, info, phys = dem.src, dem.info, dem.phys
+    skipped = resumed = features = 0
+    with open_dem(plan.product, opts.gsd_m, kind=None) as source:
+        src, info, phys = source.src, source.info, source.phys
         image_info = ortho.info if ortho is not None else None
         elev, az, sun_source = _sun(info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
         defaults = [f"{what} {v:g} deg" for what, v in (("elevation", elev), ("azimuth", az))
@@ -310,7 +303,8 @@ def _product_scenes(
             sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
             done = _done_entry(scenes_dir / sid, key, spec, elev)
             if done is not None:
-                entries.append(done)
+                entries.append(done[0])
+                features += done[1]
                 resumed += 1
                 continue
             dem = read_tile(src, phys, plan.grid, spec, plan.mode)
@@ -327,9 +321,10 @@ def _product_scenes(
             rng = np.random.default_rng([opts.seed, n_product, k])
             scene = _tile_scene(sid, dem, spec, plan, opts, ortho, (elev, az), sources, params, rng)
             entries.append(_entry(write_scene(scene, scenes_dir), terrain, elev))
+            features += len(scene.craters) + len(scene.rocks)
             del scene, dem
             release_freed_memory()
-    return entries, skipped, resumed
+    return entries, skipped, resumed, features
 
 
 def _tile_scene(
@@ -410,9 +405,10 @@ def _entry(d: Path, terrain: str, elev: float) -> dict[str, Any]:
     }
 
 
-def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> dict[str, Any] | None:
-    """The entry of a scene an earlier run of the same ingest finished, else None (a scene
-    is written atomically, so one that exists is whole; its files are verified on read)."""
+def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> tuple[dict[str, Any], int] | None:
+    """The entry of a scene an earlier run of the same ingest finished and the number of
+    craters and rocks it was augmented with, else None (a scene is written atomically, so
+    one that exists is whole; its files are verified on read)."""
     try:
         meta = json.loads((d / "scene.json").read_text(encoding="utf-8"))
         params = meta["provenance"]["params"]
@@ -421,7 +417,10 @@ def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> dict[str, Any
     if params.get("ingest_key") != key or params.get("window") != [_px(v) for v in spec.window]:
         return None
     aug = params.get("augment")
-    return _entry(d, f"real+{aug['terrain_class']}" if isinstance(aug, dict) else "real", elev)
+    if not isinstance(aug, dict):
+        return _entry(d, "real", elev), 0
+    n = int(aug.get("n_craters", 0)) + int(aug.get("n_rocks", 0))
+    return _entry(d, f"real+{aug['terrain_class']}", elev), n
 
 
 def _source_files(src: Any, product: str | Path) -> list[str]:

@@ -236,15 +236,6 @@ def true_spacing(src: Any, grid: Grid, region: Region | None = None) -> float:
     return float(min(dx[0], dy[0]))
 
 
-def tile_starts(n: int, tile: int, overlap: int) -> list[int]:
-    """Start offsets of tiles of ``tile`` px stepping by ``tile - overlap`` over ``n`` px;
-    the last tile is cut at the edge (at least one tile)."""
-    step = tile - overlap
-    if step < 1:
-        raise InputError(f"overlap {overlap} must be smaller than the tile ({tile} px)")
-    return list(range(0, max(n - tile, 0) + 1, step)) or [0]
-
-
 def tile_windows(
     rows: int, cols: int, tile: int, overlap: int = 0, cover: bool = True
 ) -> list[tuple[int, int, int, int]]:
@@ -252,14 +243,14 @@ def tile_windows(
     row-major, stepping by ``tile - overlap``. ``cover=True`` (``truth``): tiles cover the
     grid, the last of a row or column cut at the edge; ``cover=False`` (``ingest``: scenes
     of one size): only tiles that fit whole, or one cut tile where the grid is smaller."""
-    if cover:
-        step = tile - overlap
-        if step < 1:
-            raise InputError(f"overlap {overlap} must be smaller than the tile ({tile} px)")
-        starts_r, starts_c = list(range(0, rows, step)), list(range(0, cols, step))
-    else:
-        starts_r, starts_c = tile_starts(rows, tile, overlap), tile_starts(cols, tile, overlap)
-    return [(r, c, min(tile, rows - r), min(tile, cols - c)) for r in starts_r for c in starts_c]
+    step = tile - overlap
+    if step < 1:
+        raise InputError(f"overlap {overlap} must be smaller than the tile ({tile} px)")
+
+    def starts(n: int) -> list[int]:
+        return list(range(0, n if cover else max(n - tile, 0) + 1, step)) or [0]
+
+    return [(r, c, min(tile, rows - r), min(tile, cols - c)) for r in starts(rows) for c in starts(cols)]
 
 
 def grid_tiles(

@@ -100,6 +100,30 @@ END
     return path, np.where(z == HIRISE_NULL, np.nan, z).astype(np.float64)
 
 
+_JP2INFO = '  ^DESCRIPTION = "JP2INFO.TXT"\n'  # HiRISE's pointer to the JP2 description
+
+
+def _compressed_file(name: str, lines: int, samples: int, extra: str = "") -> str:
+    """The COMPRESSED_FILE object of a PDS3 JPEG 2000 product's detached label, and the head
+    of its UNCOMPRESSED_FILE object (up to ^IMAGE), for 16-bit samples (HiRISE RDR, LOLA)."""
+    return f"""OBJECT = COMPRESSED_FILE
+  FILE_NAME = "{name}.JP2"
+  RECORD_TYPE = UNDEFINED
+  ENCODING_TYPE = "JP2"
+  ENCODING_TYPE_VERSION_NAME = "ISO/IEC15444-1:2004"
+  INTERCHANGE_FORMAT = BINARY
+  UNCOMPRESSED_FILE_NAME = "{name}.IMG"
+  REQUIRED_STORAGE_BYTES = {lines * samples * 2} <BYTES>
+{extra}END_OBJECT = COMPRESSED_FILE
+OBJECT = UNCOMPRESSED_FILE
+  FILE_NAME = "{name}.IMG"
+  RECORD_TYPE = FIXED_LENGTH
+  RECORD_BYTES = {samples * 2}
+  FILE_RECORDS = {lines}
+  ^IMAGE = "{name}.IMG"
+"""
+
+
 def hirise_rdr_jp2(folder: Path, lines: int = 64, samples: int = 48) -> tuple[Path, Path, np.ndarray]:
     """HiRISE RDR: a JPEG 2000 image plus a detached PDS3 label whose COMPRESSED_FILE /
     UNCOMPRESSED_FILE objects hold SCALING_FACTOR and OFFSET (DN -> I/F) and CORE_NULL = 0.
@@ -135,23 +159,7 @@ INCIDENCE_ANGLE = 62.5 <DEG>
 EMISSION_ANGLE = 1.5 <DEG>
 PHASE_ANGLE = 61.8 <DEG>
 SUB_SOLAR_AZIMUTH = 201.25 <DEG>
-OBJECT = COMPRESSED_FILE
-  FILE_NAME = "ESP_011491_1760_RED.JP2"
-  RECORD_TYPE = UNDEFINED
-  ENCODING_TYPE = "JP2"
-  ENCODING_TYPE_VERSION_NAME = "ISO/IEC15444-1:2004"
-  INTERCHANGE_FORMAT = BINARY
-  UNCOMPRESSED_FILE_NAME = "ESP_011491_1760_RED.IMG"
-  REQUIRED_STORAGE_BYTES = {lines * samples * 2} <BYTES>
-  ^DESCRIPTION = "JP2INFO.TXT"
-END_OBJECT = COMPRESSED_FILE
-OBJECT = UNCOMPRESSED_FILE
-  FILE_NAME = "ESP_011491_1760_RED.IMG"
-  RECORD_TYPE = FIXED_LENGTH
-  RECORD_BYTES = {samples * 2}
-  FILE_RECORDS = {lines}
-  ^IMAGE = "ESP_011491_1760_RED.IMG"
-  OBJECT = IMAGE
+{_compressed_file("ESP_011491_1760_RED", lines, samples, _JP2INFO)}  OBJECT = IMAGE
     LINES = {lines}
     LINE_SAMPLES = {samples}
     BANDS = 1
@@ -236,6 +244,23 @@ def lroc_nac_dtm_geotiff(folder: Path, size: int = 48) -> tuple[Path, np.ndarray
     return path, np.where(z == HIRISE_NULL, np.nan, z).astype(np.float64)
 
 
+def _lola_dn(ppd: int) -> np.ndarray:
+    """LDEM_<ppd> DNs on the 0-360 E grid: a smooth global height field (DN x 0.5 m)."""
+    yy, xx = np.mgrid[0 : 180 * ppd, 0 : 360 * ppd]
+    return (8000 * np.sin(np.radians(xx / ppd)) * np.cos(np.radians(yy / ppd - 90)) ** 2).astype("<i2")
+
+
+def _lola_ids(name: str) -> str:
+    """The identification keywords of a LOLA LDEM label."""
+    return f"""DATA_SET_ID = "LRO-L-LOLA-4-GDR-V1.0"
+PRODUCT_ID = "{name}"
+INSTRUMENT_HOST_NAME = "LUNAR RECONNAISSANCE ORBITER"
+INSTRUMENT_NAME = "LUNAR ORBITER LASER ALTIMETER"
+INSTRUMENT_ID = "LOLA"
+TARGET_NAME = MOON
+"""
+
+
 def _lola_image(lines: int, samples: int, indent: str) -> str:
     """The IMAGE object of a LOLA LDEM label (heights as DN x 0.5 above the radius OFFSET)."""
     body = f"""OBJECT = IMAGE
@@ -259,8 +284,7 @@ def lola_ldem(folder: Path, ppd: int = 1) -> tuple[Path, np.ndarray]:
 
     Returns (label, heights in metres = DN x 0.5)."""
     lines, samples = 180 * ppd, 360 * ppd
-    yy, xx = np.mgrid[0:lines, 0:samples]
-    dn = (8000 * np.sin(np.radians(xx / ppd)) * np.cos(np.radians(yy / ppd - 90)) ** 2).astype("<i2")
+    dn = _lola_dn(ppd)
     name = f"LDEM_{ppd}"
     dn.tofile(folder / f"{name}.IMG")
     km_per_px = 2 * np.pi * MOON_R_M / 1000 / 360 / ppd
@@ -269,13 +293,7 @@ RECORD_TYPE = FIXED_LENGTH
 RECORD_BYTES = {samples * 2}
 FILE_RECORDS = {lines}
 ^IMAGE = "{name}.IMG"
-DATA_SET_ID = "LRO-L-LOLA-4-GDR-V1.0"
-PRODUCT_ID = "{name}"
-INSTRUMENT_HOST_NAME = "LUNAR RECONNAISSANCE ORBITER"
-INSTRUMENT_NAME = "LUNAR ORBITER LASER ALTIMETER"
-INSTRUMENT_ID = "LOLA"
-TARGET_NAME = MOON
-{_lola_image(lines, samples, "")}OBJECT = IMAGE_MAP_PROJECTION
+{_lola_ids(name)}{_lola_image(lines, samples, "")}OBJECT = IMAGE_MAP_PROJECTION
   MAP_PROJECTION_TYPE = "SIMPLE CYLINDRICAL"
   A_AXIS_RADIUS = 1737.4 <KM>
   B_AXIS_RADIUS = 1737.4 <KM>
@@ -317,9 +335,7 @@ def lola_ldem_jp2(folder: Path, ppd: int = 1) -> tuple[Path, np.ndarray]:
 
     Returns (label, heights in metres = DN x 0.5, on this product's columns)."""
     lines, samples = 180 * ppd, 360 * ppd
-    yy, xx = np.mgrid[0:lines, 0:samples]
-    dn_img = (8000 * np.sin(np.radians(xx / ppd)) * np.cos(np.radians(yy / ppd - 90)) ** 2).astype("<i2")
-    dn = np.roll(dn_img, -180 * ppd, axis=1)  # column 0 is 180 W instead of 0 E
+    dn = np.roll(_lola_dn(ppd), -180 * ppd, axis=1)  # column 0 is 180 W instead of 0 E
     name = f"LDEM_{ppd}_JP2"
     r = MOON_R_M
     crs = (
@@ -336,30 +352,10 @@ def lola_ldem_jp2(folder: Path, ppd: int = 1) -> tuple[Path, np.ndarray]:
         QUALITY=100, REVERSIBLE="YES",
     ) as dst:  # fmt: skip
         dst.write(dn, 1)
+    image = _lola_image(lines, samples, "  ")
     label = f"""PDS_VERSION_ID = "PDS3"
 RECORD_TYPE = UNDEFINED
-DATA_SET_ID = "LRO-L-LOLA-4-GDR-V1.0"
-PRODUCT_ID = "{name}"
-INSTRUMENT_HOST_NAME = "LUNAR RECONNAISSANCE ORBITER"
-INSTRUMENT_NAME = "LUNAR ORBITER LASER ALTIMETER"
-INSTRUMENT_ID = "LOLA"
-TARGET_NAME = MOON
-OBJECT = COMPRESSED_FILE
-  FILE_NAME = "{name}.JP2"
-  RECORD_TYPE = UNDEFINED
-  ENCODING_TYPE = "JP2"
-  ENCODING_TYPE_VERSION_NAME = "ISO/IEC15444-1:2004"
-  INTERCHANGE_FORMAT = BINARY
-  UNCOMPRESSED_FILE_NAME = "{name}.IMG"
-  REQUIRED_STORAGE_BYTES = {lines * samples * 2} <BYTES>
-END_OBJECT = COMPRESSED_FILE
-OBJECT = UNCOMPRESSED_FILE
-  FILE_NAME = "{name}.IMG"
-  RECORD_TYPE = FIXED_LENGTH
-  RECORD_BYTES = {samples * 2}
-  FILE_RECORDS = {lines}
-  ^IMAGE = "{name}.IMG"
-{_lola_image(lines, samples, "  ")}END_OBJECT = UNCOMPRESSED_FILE
+{_lola_ids(name)}{_compressed_file(name, lines, samples)}{image}END_OBJECT = UNCOMPRESSED_FILE
 OBJECT = IMAGE_MAP_PROJECTION
   MAP_PROJECTION_TYPE = "SIMPLE CYLINDRICAL"
   A_AXIS_RADIUS = 1737.4 <KM>
