@@ -32,7 +32,7 @@ from hdabench.truth.reference import reference_truth
 GOALS_S = {"plane": 1024 * 1024 / 4e6, "pads": 1.0, "pads-v2": 1.0}
 
 
-def _best_of(fn, n: int = 3) -> float:
+def _best_of(fn, n: int = 5) -> float:
     times = []
     for _ in range(n):
         t0 = time.perf_counter()

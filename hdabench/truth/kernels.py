@@ -20,22 +20,73 @@ CHUNK = 128  # centres per vector run; fits L1 with the disk rows
 PAD_CHUNK = 64  # centres per run when all orientations advance together
 
 
-@njit(fastmath=True, inline="always")
-def _acc_abs(row, off, base, a, dx, acc, n):  # type: ignore[no-untyped-def]
-    for jj in range(n):
-        acc[jj] = max(acc[jj], abs(row[off + jj] - base[jj] - a[jj] * dx))
+# The helpers slice ``row[off : off + n]`` before indexing it, never ``row[off + jj]``:
+# numba wraps negative indices, and an index it cannot prove non-negative gets a select
+# per element that stops LLVM from vectorising the loop (2.6x slower). They advance four
+# ``dx`` per pass over the centres, so ``acc`` is loaded and stored once per four pixels
+# (another 1.3x); each pixel's arithmetic is unchanged, so results are bit for bit the same.
 
 
 @njit(fastmath=True, inline="always")
-def _acc_up(row, off, base, a, dx, acc, n):  # type: ignore[no-untyped-def]
-    for jj in range(n):
-        acc[jj] = max(acc[jj], row[off + jj] - base[jj] - a[jj] * dx)
+def _acc_row(row, off, w, base, a, acc, n, absolute):  # type: ignore[no-untyped-def]
+    """``acc[jj] = max(acc[jj], f(row[off + dx + jj] - base[jj] - a[jj] * dx))`` over dx in [-w, w].
+
+    ``f`` is ``abs`` when ``absolute``, else the identity.
+    """
+    dx = -w
+    while dx + 3 <= w:
+        s0 = row[off + dx : off + dx + n]
+        s1 = row[off + dx + 1 : off + dx + 1 + n]
+        s2 = row[off + dx + 2 : off + dx + 2 + n]
+        s3 = row[off + dx + 3 : off + dx + 3 + n]
+        d0, d1, d2, d3 = np.float32(dx), np.float32(dx + 1), np.float32(dx + 2), np.float32(dx + 3)
+        if absolute:
+            for jj in range(n):
+                b, g = base[jj], a[jj]
+                m01 = max(abs(s0[jj] - b - g * d0), abs(s1[jj] - b - g * d1))
+                m23 = max(abs(s2[jj] - b - g * d2), abs(s3[jj] - b - g * d3))
+                acc[jj] = max(acc[jj], max(m01, m23))
+        else:
+            for jj in range(n):
+                b, g = base[jj], a[jj]
+                m01 = max(s0[jj] - b - g * d0, s1[jj] - b - g * d1)
+                m23 = max(s2[jj] - b - g * d2, s3[jj] - b - g * d3)
+                acc[jj] = max(acc[jj], max(m01, m23))
+        dx += 4
+    while dx <= w:
+        seg = row[off + dx : off + dx + n]
+        d0 = np.float32(dx)
+        if absolute:
+            for jj in range(n):
+                acc[jj] = max(acc[jj], abs(seg[jj] - base[jj] - a[jj] * d0))
+        else:
+            for jj in range(n):
+                acc[jj] = max(acc[jj], seg[jj] - base[jj] - a[jj] * d0)
+        dx += 1
 
 
 @njit(fastmath=True, inline="always")
-def _row_max(row, off, a, dx, acc, n):  # type: ignore[no-untyped-def]
-    for jj in range(n):
-        acc[jj] = max(acc[jj], row[off + jj] - a[jj] * dx)
+def _max_row(row, off, w, a, acc, n):  # type: ignore[no-untyped-def]
+    """``acc[jj] = max(acc[jj], row[off + dx + jj] - a[jj] * dx)`` over dx in [-w, w]."""
+    dx = -w
+    while dx + 3 <= w:
+        s0 = row[off + dx : off + dx + n]
+        s1 = row[off + dx + 1 : off + dx + 1 + n]
+        s2 = row[off + dx + 2 : off + dx + 2 + n]
+        s3 = row[off + dx + 3 : off + dx + 3 + n]
+        d0, d1, d2, d3 = np.float32(dx), np.float32(dx + 1), np.float32(dx + 2), np.float32(dx + 3)
+        for jj in range(n):
+            g = a[jj]
+            m01 = max(s0[jj] - g * d0, s1[jj] - g * d1)
+            m23 = max(s2[jj] - g * d2, s3[jj] - g * d3)
+            acc[jj] = max(acc[jj], max(m01, m23))
+        dx += 4
+    while dx <= w:
+        seg = row[off + dx : off + dx + n]
+        d0 = np.float32(dx)
+        for jj in range(n):
+            acc[jj] = max(acc[jj], seg[jj] - a[jj] * d0)
+        dx += 1
 
 
 @njit(cache=True, parallel=True, fastmath=True)
@@ -59,12 +110,7 @@ def max_residual(z, half_w, c, a, b, absolute, out):  # type: ignore[no-untyped-
                 dy = np.float32(q - r)
                 for jj in range(n):
                     base[jj] = c[i, j0 + jj] + b[i, j0 + jj] * dy
-                row = z[i + q]
-                for dx in range(-w, w + 1):
-                    if absolute:
-                        _acc_abs(row, j0 + r + dx, base, ai, np.float32(dx), acc, n)
-                    else:
-                        _acc_up(row, j0 + r + dx, base, ai, np.float32(dx), acc, n)
+                _acc_row(z[i + q], j0 + r, w, base, ai, acc, n, absolute)
             out[i, j0 : j0 + n] = acc[:n]
 
 
@@ -102,26 +148,26 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy, 
             hmax[:] = -np.inf
             hmin[:] = np.inf
             for m in range(pad_off.shape[1]):
-                rm = zpad[i + r + pad_off[k, m, 0]]
                 om = r + pad_off[k, m, 1]
+                rm = zpad[i + r + pad_off[k, m, 0], om : om + n_cols]
                 for j in range(n_cols):
-                    hmax[j] = max(hmax[j], rm[om + j])
-                    hmin[j] = min(hmin[j], rm[om + j])
+                    hmax[j] = max(hmax[j], rm[j])
+                    hmin[j] = min(hmin[j], rm[j])
             for j in range(n_cols):
                 hmax[j] = tie * (hmax[j] - hmin[j]) + np.float32(4e-7) * max(abs(hmax[j]), abs(hmin[j]))
             for t in range(n_tri):
                 if not carries[k, t]:
                     continue
                 s = solve[k, t, 0]
-                ra = zpad[i + r + pad_off[k, tri[t, 0], 0]]
-                rb = zpad[i + r + pad_off[k, tri[t, 1], 0]]
-                rc = zpad[i + r + pad_off[k, tri[t, 2], 0]]
                 oa = r + pad_off[k, tri[t, 0], 1]
                 ob = r + pad_off[k, tri[t, 1], 1]
                 oc = r + pad_off[k, tri[t, 2], 1]
+                ra = zpad[i + r + pad_off[k, tri[t, 0], 0], oa : oa + n_cols]
+                rb = zpad[i + r + pad_off[k, tri[t, 1], 0], ob : ob + n_cols]
+                rc = zpad[i + r + pad_off[k, tri[t, 2], 0], oc : oc + n_cols]
                 htt = ht[t]
                 for j in range(n_cols):
-                    htt[j] = s[0] * ra[oa + j] + s[1] * rb[ob + j] + s[2] * rc[oc + j]
+                    htt[j] = s[0] * ra[j] + s[1] * rb[j] + s[2] * rc[j]
                 for j in range(n_cols):
                     best[j] = max(best[j], htt[j])
             bg[:] = -1.0
@@ -144,20 +190,20 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy, 
                 if not carries[k, t]:
                     continue
                 s = solve[k, t]
-                ra = zpad[i + r + pad_off[k, tri[t, 0], 0]]
-                rb = zpad[i + r + pad_off[k, tri[t, 1], 0]]
-                rc = zpad[i + r + pad_off[k, tri[t, 2], 0]]
                 oa = r + pad_off[k, tri[t, 0], 1]
                 ob = r + pad_off[k, tri[t, 1], 1]
                 oc = r + pad_off[k, tri[t, 2], 1]
+                ra = zpad[i + r + pad_off[k, tri[t, 0], 0], oa : oa + n_cols]
+                rb = zpad[i + r + pad_off[k, tri[t, 1], 0], ob : ob + n_cols]
+                rc = zpad[i + r + pad_off[k, tri[t, 2], 0], oc : oc + n_cols]
                 htt = ht[t]
                 ap = at_pads[k, t]
                 for j in range(n_cols):
                     if htt[j] < best[j] - hmax[j]:
                         continue  # not (tied for) the highest facet over the centre
-                    ha = ra[oa + j]
-                    hb = rb[ob + j]
-                    hc = rc[oc + j]
+                    ha = ra[j]
+                    hb = rb[j]
+                    hc = rc[j]
                     above = np.float32(-np.inf)
                     for m in range(n_pads):
                         hm = zpad[i + r + pad_off[k, m, 0], j + r + pad_off[k, m, 1]]
@@ -255,19 +301,15 @@ def pads_roughness(z, half_w, h0, gx, gy, cosk, gx2, gy2, cos2, has2, exact_v1, 
                     for p in range(n_planes):
                         for jj in range(n):
                             rmax[p, jj] = hh[p, jj] + grady[p, jj] * dy
-                    for dx in range(-w, w + 1):
-                        for p in range(n_planes):
-                            _acc_up(row, j0 + r + dx, rmax[p], grad[p], np.float32(dx), acc[p], n)
+                    for p in range(n_planes):
+                        _acc_row(row, j0 + r, w, rmax[p], grad[p], acc[p], n, False)
                     continue
                 # per row: rmax_p = max_dx (z - gx_p dx); the plane's row offset h0 + gy dy is
                 # constant along the row, so it is subtracted once per row, not per pixel
                 rmax[:, :n] = -np.inf
-                for dx in range(-w, w + 1):
-                    fdx = np.float32(dx)
-                    off = j0 + r + dx
-                    for p in range(n_planes):
-                        if live[p]:
-                            _row_max(row, off, grad[p], fdx, rmax[p], n)
+                for p in range(n_planes):
+                    if live[p]:
+                        _max_row(row, j0 + r, w, grad[p], rmax[p], n)
                 for p in range(n_planes):
                     if live[p]:
                         for jj in range(n):
