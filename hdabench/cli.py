@@ -86,8 +86,12 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("dem", help="DEM raster (any format rasterio reads), heights in metres")
     t.add_argument("--lander", required=True, help="lander profile name, or a .toml file with one profile")
     t.add_argument("--landers", help="TOML file of extra lander profiles")
-    t.add_argument("--definition", choices=("pads", "pads-v2", "plane"), default="pads-v2",
-                   help="truth definition (pads = pads-v1, kept for suites built with it; docs/truth.md)")
+    t.add_argument(
+        "--definition",
+        choices=("pads", "pads-v2", "plane"),
+        default="pads-v2",
+        help="truth definition (pads = pads-v1, kept for suites built with it; docs/truth.md)",
+    )
     t.add_argument("--gsd", type=float, help="pixel size in metres (required for degree or missing CRS)")
     t.add_argument("--shadow", help="0/1 shadow raster on the DEM grid")
     t.add_argument("--step", type=float, default=10.0, help="orientation step for pads (deg)")
@@ -103,12 +107,21 @@ def _build_parser() -> argparse.ArgumentParser:
     b.add_argument("--out", help="suite folder (default: $HDABENCH_DATA/suites/SUITE)")
     b.add_argument("--workers", type=int, default=0, help="parallel processes (0: all CPUs)")
     b.add_argument("--seed", type=int, help="draw a different, equally valid suite")
+    b.add_argument(
+        "--frames", type=int, help="descent frames per scene of a sequence suite (2-50; default 20)"
+    )
 
     e = sub.add_parser("eval", parents=[quiet], help="evaluate a method on a suite")
     e.add_argument("method", help="registered name, entry point, module:attr, or file.py[:attr]")
     e.add_argument("--suite", default="synth-moon-v1", help="suite name (data dir) or suite folder")
     e.add_argument("--split", default="test", choices=("train", "val", "test", "all"), help="scenes to run")
-    e.add_argument("--track", default="2d", help="inputs the method may use (2d; sequence and lidar later)")
+    e.add_argument(
+        "--track",
+        default="2d",
+        choices=("2d", "sequence"),
+        help="inputs the method may use: the nadir image (2d), or also the descent frames with "
+        "navigation poses (sequence; needs a sequence suite such as synth-moon-descent-v1)",
+    )
     e.add_argument("--workers", type=int, default=1, help="parallel method processes")
     e.add_argument("--out", default="results", help="results root")
     e.add_argument("--run", default="default", help="run name; re-running the same name resumes")
@@ -234,6 +247,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
             args.seed,
             log=progress.log,
             progress=progress,
+            frames=args.frames,
         )
     finally:
         progress.close()

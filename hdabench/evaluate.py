@@ -46,7 +46,7 @@ from hdabench.registry import LoadedMethod, load_method
 from hdabench.scene_io import read_scene, read_scene_input
 
 SPLITS = ("train", "val", "test", "all")
-TRACKS = ("2d",)
+TRACKS = ("2d", "sequence")  # the lidar track comes with its sensor model
 _PACKAGES = ("numpy", "scipy", "rasterio", "opencv-python-headless", "numba", "scikit-image", "pandas")
 
 
@@ -193,6 +193,11 @@ def evaluate(
     if limit is not None and limit < 1:
         raise InputError(f"--limit must be >= 1, got {limit}")
     suite_ref = open_suite(suite)
+    if track == "sequence" and not suite_ref.meta.get("frames"):
+        raise InputError(
+            f"suite {suite_ref.name} has no descent frames; the sequence track needs a sequence suite "
+            "(hdabench build synth-moon-descent-v1, or hdabench ingest DEM --frames DIR --poses DIR)"
+        )
     ids = suite_ref.scene_ids(split)
     if not ids:
         raise InputError(f"suite {suite_ref.name} has no scenes in split {split!r}")
@@ -200,7 +205,7 @@ def evaluate(
     ids = ids[:limit] if limit is not None else ids
     lm = load_method(method_spec, params)
     cfg = hda_v1.MetricsConfig()
-    folder = Path(out) / suite_ref.name / lm.name / run
+    folder = Path(out) / suite_ref.name / lm.name / (run if track == "2d" else f"{run}-{track}")
     run_meta = {
         "method": {
             "name": lm.name,
@@ -269,7 +274,7 @@ def evaluate(
         if progress:
             progress(len(rows), len(ids))
 
-    _run_scenes(todo, suite_ref, lm, blob, workers, cfg, record, log)
+    _run_scenes(todo, suite_ref, lm, blob, workers, cfg, record, log, track)
 
     table = pd.DataFrame([rows[s] for s in ids])
     summary = _summary(table, run_meta, len(ids))
@@ -301,7 +306,8 @@ def _check_resume(folder: Path, run_meta: dict[str, Any]) -> list[dict[str, Any]
         "method version": (old.get("method", {}).get("version"), run_meta["method"]["version"]),
         "method params": (old.get("method", {}).get("params"), run_meta["method"]["params"]),
         "method source (sha256 of its file)": (
-            old.get("method", {}).get("source_sha256"), run_meta["method"]["source_sha256"]
+            old.get("method", {}).get("source_sha256"),
+            run_meta["method"]["source_sha256"],
         ),
         "metrics signature": (old.get("metrics", {}).get("signature"), run_meta["metrics"]["signature"]),
     }
@@ -362,12 +368,14 @@ def _score(scene_id: str, suite_ref: SuiteRef, status: str, payload: Any, t: flo
     return _row(scene_id, split, "failed", str(payload), t, scene.shape, hda_v1.worst_case())
 
 
-def _load_input(suite_ref: SuiteRef, scene_id: str, needs_truth: bool) -> Any:
+def _load_input(suite_ref: SuiteRef, scene_id: str, needs_truth: bool, track: str = "2d") -> Any:
+    """What the method is handed: the whole scene (the oracle), or its input for the track
+    (descent frames only on the ``sequence`` track)."""
     d = suite_ref.folder / "scenes" / scene_id
-    return read_scene(d) if needs_truth else read_scene_input(d)
+    return read_scene(d) if needs_truth else read_scene_input(d, with_frames=track == "sequence")
 
 
-def _run_scenes(todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, log) -> None:  # type: ignore[no-untyped-def]
+def _run_scenes(todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, log, track="2d") -> None:  # type: ignore[no-untyped-def]
     """Run ``todo`` scenes, ``workers`` at a time, isolating crashes to the scene that caused them."""
     queue = list(todo)
     suspects: list[str] = []
@@ -376,7 +384,7 @@ def _run_scenes(todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, l
             batch, n_workers = [suspects.pop(0)], 1
         else:
             batch, queue, n_workers = queue, [], workers
-        crashed = _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record)
+        crashed = _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track)
         if crashed:
             if len(batch) == 1:
                 record(
@@ -399,7 +407,7 @@ def _mp_context():  # type: ignore[no-untyped-def]
     return get_context(method)
 
 
-def _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record) -> list[str]:  # type: ignore[no-untyped-def]
+def _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track="2d") -> list[str]:  # type: ignore[no-untyped-def]
     """Run a batch in one pool; return the scenes left unfinished if the pool broke."""
     ctx = _mp_context()
     pending: dict[Future[Any], str] = {}
@@ -408,7 +416,7 @@ def _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record) -> list[str]: 
 
     def prefetch() -> tuple[str, Any] | None:
         sid = next(it, None)
-        return None if sid is None else (sid, _load_input(suite_ref, sid, lm.needs_truth))
+        return None if sid is None else (sid, _load_input(suite_ref, sid, lm.needs_truth, track))
 
     threads = max(1, len(os.sched_getaffinity(0)) // n_workers)
     with ProcessPoolExecutor(

@@ -69,8 +69,11 @@ class DescentFrame:
     K: NDArray[np.float64]
     R: NDArray[np.float64]
     t: NDArray[np.float64]
+    bits: int = 16  # the image holds DN / (2^bits - 1); frames are stored as these DN
 
     def __post_init__(self) -> None:
+        if not 1 <= int(self.bits) <= 16:
+            raise InputError(f"DescentFrame.bits must be 1..16, got {self.bits}")
         _frozen_array(self, "image", self.image, np.float32, 2)
         for name, shape in (("K", (3, 3)), ("R", (3, 3)), ("t", (3,))):
             arr = _frozen_array(self, name, getattr(self, name), np.float64, len(shape))
@@ -78,6 +81,20 @@ class DescentFrame:
                 raise InputError(
                     f"DescentFrame.{name}: expected finite array of shape {shape}, got {arr.shape}"
                 )
+
+
+@dataclass(frozen=True, eq=False)
+class FramePose:
+    """A true camera pose of a descent frame (x_cam = R @ X_world + t): truth, never method input."""
+
+    R: NDArray[np.float64]
+    t: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        for name, shape in (("R", (3, 3)), ("t", (3,))):
+            arr = _frozen_array(self, name, getattr(self, name), np.float64, len(shape))
+            if arr.shape != shape or not np.isfinite(arr).all():
+                raise InputError(f"FramePose.{name}: expected finite array of shape {shape}, got {arr.shape}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -218,8 +235,15 @@ class Scene:
     craters: FeatureTable = field(default_factory=FeatureTable.empty)
     rocks: FeatureTable = field(default_factory=FeatureTable.empty)
     provenance: Provenance = field(default_factory=lambda: Provenance("unknown", "0"))
+    true_poses: tuple[FramePose, ...] = ()  # one per descent frame, where the poses are known
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "true_poses", tuple(self.true_poses))
+        if self.true_poses and len(self.true_poses) != len(self.input.frames):
+            raise InputError(
+                f"scene {self.input.id}: {len(self.true_poses)} true poses "
+                f"for {len(self.input.frames)} frames"
+            )
         if not isinstance(self.input, SceneInput):
             raise InputError(f"Scene.input must be a SceneInput, got {type(self.input).__name__}")
         if not isinstance(self.truth, TruthLayers):

@@ -24,7 +24,16 @@ from rasterio.errors import NotGeoreferencedWarning, RasterioIOError
 
 from hdabench.atomic import atomic_path
 from hdabench.errors import InputError, IntegrityError
-from hdabench.scene import DescentFrame, FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
+from hdabench.scene import (
+    DescentFrame,
+    FeatureTable,
+    FramePose,
+    Provenance,
+    Scene,
+    SceneInput,
+    Sun,
+    TruthLayers,
+)
 
 FORMAT = "hdabench-scene-1"
 _TRUTH_FLOAT = ("dem_m", "slope_deg", "roughness_m")
@@ -85,14 +94,8 @@ def write_scene(scene: Scene, root: str | Path) -> Path:
             layer(name, getattr(truth, name))
         if scene.lidar_dem_m is not None:
             layer("lidar_dem_m", scene.lidar_dem_m)
-        frames_meta = []
-        if scene.frames:
-            (tmp / "frames").mkdir()
-        for i, fr in enumerate(scene.frames):
-            rel = f"frames/frame_{i:03d}.tif"
-            _write_tif(tmp / rel, fr.image, None, None)
-            files.append(rel)
-            frames_meta.append({"file": rel, "K": fr.K.tolist(), "R": fr.R.tolist(), "t": fr.t.tolist()})
+        frames_meta = _write_frames(tmp, scene)
+        files.extend(frames_meta["files"])
         for name, size_name in _FEATURE_SIZE.items():
             _write_features(tmp / f"{name}.csv", getattr(scene, name), size_name)
             files.append(f"{name}.csv")
@@ -107,7 +110,7 @@ def write_scene(scene: Scene, root: str | Path) -> Path:
             "shape": list(scene.shape),
             "truth": {"lander": truth.lander, "definition": truth.definition},
             "has_lidar": scene.lidar_dem_m is not None,
-            "frames": frames_meta,
+            "frames": frames_meta["meta"],
             "provenance": {
                 "generator": scene.provenance.generator,
                 "generator_version": scene.provenance.generator_version,
@@ -174,16 +177,78 @@ def _read_features(path: Path, size_name: str) -> FeatureTable:
     return FeatureTable(*(df[c].to_numpy() for c in need))
 
 
-def _input_fields(scene_dir: Path, meta: dict[str, Any]) -> dict[str, Any]:
-    frames = tuple(
-        DescentFrame(
-            image=_read_tif(_verified(scene_dir, meta, fm["file"])),
-            K=np.array(fm["K"]),
-            R=np.array(fm["R"]),
-            t=np.array(fm["t"]),
-        )
-        for fm in meta.get("frames", [])
-    )
+def _write_frames(tmp: Path, scene: Scene) -> dict[str, Any]:
+    """Frames as 16-bit PNG (sensor DN) plus COLMAP text models of the navigation poses
+    (``frames/``) and, when known, the true poses (``truth_poses/``)."""
+    if not scene.frames:
+        return {"files": [], "meta": []}  # what scenes without frames have always recorded
+    import cv2
+
+    from hdabench.colmap_text import write_model
+    from hdabench.render.camera import PinholeCamera
+
+    first = scene.frames[0]
+    h, w = first.image.shape
+    if any(
+        fr.image.shape != (h, w) or not np.array_equal(fr.K, first.K) or fr.bits != first.bits
+        for fr in scene.frames
+    ):
+        raise InputError(f"scene {scene.id}: descent frames must share one camera, size and bit depth")
+    cam = PinholeCamera.from_matrix(first.K, w, h)
+    levels = 2**first.bits - 1
+    names = [f"frame_{i:03d}.png" for i in range(len(scene.frames))]
+    (tmp / "frames").mkdir()
+    for fr, name in zip(scene.frames, names, strict=False):
+        dn = np.rint(np.asarray(fr.image, dtype=np.float64) * levels)
+        if not cv2.imwrite(str(tmp / "frames" / name), np.clip(dn, 0, levels).astype(np.uint16)):
+            raise InputError(f"{tmp / 'frames' / name}: could not write the frame")
+    write_model(tmp / "frames", cam, [(fr.R, fr.t) for fr in scene.frames], names)
+    files = [f"frames/{n}" for n in names] + [
+        f"frames/{n}" for n in ("cameras.txt", "images.txt", "points3D.txt")
+    ]
+    if scene.true_poses:
+        write_model(tmp / "truth_poses", cam, [(p.R, p.t) for p in scene.true_poses], names)
+        files += [f"truth_poses/{n}" for n in ("cameras.txt", "images.txt", "points3D.txt")]
+    return {
+        "files": files,
+        "meta": {"count": len(names), "bits": first.bits, "true_poses": bool(scene.true_poses)},
+    }
+
+
+def _read_model(scene_dir: Path, meta: dict[str, Any], sub: str) -> list[Any]:
+    from hdabench.colmap_text import read_cameras, read_images
+
+    cams = read_cameras(_verified(scene_dir, meta, f"{sub}/cameras.txt"))
+    images = read_images(_verified(scene_dir, meta, f"{sub}/images.txt"))
+    for im in images:
+        if im.camera_id not in cams:
+            raise InputError(
+                f"{scene_dir / sub / 'images.txt'}: image {im.name} names camera {im.camera_id}, "
+                "which cameras.txt does not have"
+            )
+    return [(im, cams[im.camera_id]) for im in images]
+
+
+def _read_frames(scene_dir: Path, meta: dict[str, Any]) -> tuple[DescentFrame, ...]:
+    fm = meta.get("frames") or {}
+    if not fm:
+        return ()
+    import cv2
+
+    bits = int(fm["bits"])
+    frames = []
+    for im, cam in _read_model(scene_dir, meta, "frames"):
+        path = _verified(scene_dir, meta, f"frames/{im.name}")
+        dn = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if dn is None or dn.ndim != 2 or dn.shape != (cam.height, cam.width):
+            raise InputError(f"{path}: not a single-band {cam.width}x{cam.height} frame")
+        image = (dn.astype(np.float64) / (2**bits - 1)).astype(np.float32)
+        frames.append(DescentFrame(image=image, K=cam.K, R=im.R, t=im.t, bits=bits))
+    return tuple(frames)
+
+
+def _input_fields(scene_dir: Path, meta: dict[str, Any], with_frames: bool = True) -> dict[str, Any]:
+    frames = _read_frames(scene_dir, meta) if with_frames else ()
     lidar = _read_tif(_verified(scene_dir, meta, "lidar_dem_m.tif")) if meta.get("has_lidar") else None
     return {
         "id": meta["id"],
@@ -199,11 +264,12 @@ def _input_fields(scene_dir: Path, meta: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def read_scene_input(scene_dir: str | Path) -> SceneInput:
-    """Read only what a method may see (no truth files are opened)."""
+def read_scene_input(scene_dir: str | Path, with_frames: bool = True) -> SceneInput:
+    """Read only what a method may see (no truth files are opened); ``with_frames=False``
+    leaves the descent frames out (the ``2d`` track)."""
     d = Path(scene_dir)
     meta = _load_meta(d)
-    return SceneInput(**_input_fields(d, meta))
+    return SceneInput(**_input_fields(d, meta, with_frames))
 
 
 def read_scene(scene_dir: str | Path) -> Scene:
@@ -218,7 +284,11 @@ def read_scene(scene_dir: str | Path) -> Scene:
         definition=meta["truth"]["definition"],
     )
     prov = meta.get("provenance", {})
+    true_poses: tuple[FramePose, ...] = ()
+    if (meta.get("frames") or {}).get("true_poses"):
+        true_poses = tuple(FramePose(im.R, im.t) for im, _ in _read_model(d, meta, "truth_poses"))
     return Scene(
+        true_poses=true_poses,
         input=SceneInput(**fields_),
         truth=truth,
         craters=_read_features(_verified(d, meta, "craters.csv"), "depth_m"),

@@ -25,6 +25,8 @@ from hdabench.errors import HdabenchError, InputError, did_you_mean
 from hdabench.paths import suite_dir
 from hdabench.scene_io import read_scene
 from hdabench.synth.craters import CraterPopulation
+from hdabench.render.trajectory import GlideApproach
+from hdabench.synth.descent import DescentSpec
 from hdabench.synth.scene_gen import GENERATOR, SceneSpec, generate_scene
 from hdabench.synth.terrain import TerrainClass
 
@@ -89,20 +91,28 @@ class SuiteDef:
     seed: int
     lander: str = "nova-c"
     definition: str = "pads"
+    frames: int = 0  # descent frames per scene (the sequence track); 0: none
+    frame_px: int = 1024
+    approach: GlideApproach | None = None  # None: the default glide of hdabench.render.trajectory
 
-    def specs(self, seed: int | None = None) -> list[tuple[SceneSpec, str]]:
+    def specs(self, seed: int | None = None) -> list[tuple[SceneSpec | DescentSpec, str]]:
         """Every scene spec with its split (train / val / test), in build order.
 
         Replicate 0 of every (class, sun) cell is train; replicate 1 is test or val
-        alternating over the cells; further replicates are train.
+        alternating over the cells; further replicates are train. With one replicate, the
+        cells cycle test, val, train, train along each class's sun elevations (shifted by
+        one per class), so every class and every sun elevation has one test scene.
         """
         s = self.seed if seed is None else seed
-        out = []
+        out: list[tuple[SceneSpec | DescentSpec, str]] = []
         index = 0
         for ci, tc in enumerate(self.classes):
             for ei, elev in enumerate(self.sun_elevations_deg):
                 for rep in range(self.replicates):
-                    split = "train" if rep != 1 else ("test" if (ci + ei) % 2 == 0 else "val")
+                    if self.replicates == 1:  # one scene per cell: each class has a test and a val scene
+                        split = ("test", "val", "train", "train")[(ci + ei) % 4]
+                    else:
+                        split = "train" if rep != 1 else ("test" if (ci + ei) % 2 == 0 else "val")
                     spec = SceneSpec(
                         self.name,
                         index,
@@ -116,7 +126,20 @@ class SuiteDef:
                         site_lat_deg=-8.0 + 4.0 * ci,
                         site_lon_deg=20.0 + 3.0 * ei,
                     )
-                    out.append((spec, split))
+                    if self.frames:
+                        out.append(
+                            (
+                                DescentSpec(
+                                    spec,
+                                    self.frames,
+                                    self.frame_px,
+                                    approach=self.approach or GlideApproach(),
+                                ),
+                                split,
+                            )
+                        )
+                    else:
+                        out.append((spec, split))
                     index += 1
         return out
 
@@ -142,6 +165,20 @@ SUITES = {
         gsd_m=0.1,
         seed=2026,
     ),
+    "synth-moon-descent-v1": SuiteDef(
+        name="synth-moon-descent-v1",
+        description=(
+            "16 lunar descent scenes: 4 terrain classes x sun elevation 5-20 deg, 1024x1024 landing areas "
+            "at 0.1 m/px, each with 20 perspective frames of 1024x1024 from 400 m to 150 m (sequence track)"
+        ),
+        classes=MOON_CLASSES,
+        sun_elevations_deg=(5.0, 10.0, 15.0, 20.0),
+        replicates=1,
+        size=1024,
+        gsd_m=0.1,
+        seed=2027,
+        frames=20,
+    ),
 }
 
 
@@ -164,6 +201,7 @@ def _suite_header(d: SuiteDef, seed: int) -> dict[str, Any]:
         "truth_definition": d.definition,
         "size": d.size,
         "gsd_m": d.gsd_m,
+        **({"frames": d.frames, "frame_px": d.frame_px} if d.frames else {}),
     }
 
 
@@ -174,7 +212,8 @@ def _check_out_dir(out: Path, header: dict[str, Any]) -> None:
             meta = json.loads(meta_path.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise InputError(f"{meta_path}: not valid JSON ({err}); use another --out") from None
-        keys = ("format", "name", "generator_version", "seed", "size", "gsd_m", "lander", "truth_definition")
+        keys = ("format", "name", "generator_version", "seed", "size", "gsd_m", "lander", "truth_definition",
+                "frames", "frame_px")  # fmt: skip
         diff = [k for k in keys if meta.get(k) != header.get(k)]
         if diff:
             got = ", ".join(f"{k}={meta.get(k)!r}" for k in diff)
@@ -183,7 +222,7 @@ def _check_out_dir(out: Path, header: dict[str, Any]) -> None:
         raise InputError(f"{out} is not empty and holds no suite.json; choose an empty --out")
 
 
-def _scene_ok(scene_dir: Path, spec: SceneSpec) -> str | None:
+def _scene_ok(scene_dir: Path, spec: SceneSpec | DescentSpec) -> str | None:
     """None if the scene on disk verifies and matches ``spec``, else the reason."""
     if not (scene_dir / "scene.json").exists():
         return "missing"
@@ -194,15 +233,21 @@ def _scene_ok(scene_dir: Path, spec: SceneSpec) -> str | None:
     p = scene.provenance
     want = spec.params()
     have = {k: p.params.get(k) for k in want}
-    if p.generator_version != __version__ or p.seed != spec.seed or have != want:
+    seed = spec.scene.seed if isinstance(spec, DescentSpec) else spec.seed
+    if p.generator_version != __version__ or p.seed != seed or have != want:
         return "built by another generator version or spec"
     return None
 
 
-def _build_one(spec: SceneSpec, scenes_dir: str) -> str:
+def _build_one(spec: SceneSpec | DescentSpec, scenes_dir: str) -> str:
     from hdabench.scene_io import write_scene
 
-    write_scene(generate_scene(spec), scenes_dir)
+    if isinstance(spec, DescentSpec):
+        from hdabench.synth.descent import generate_descent_scene
+
+        write_scene(generate_descent_scene(spec), scenes_dir)
+    else:
+        write_scene(generate_scene(spec), scenes_dir)
     return spec.scene_id
 
 
@@ -225,18 +270,31 @@ def build_suite(
     log: Callable[[str], None] = print,
     progress: Callable[[int, int], None] | None = None,
     _override: dict[str, Any] | None = None,
+    frames: int | None = None,
 ) -> Path:
     """Build (or resume) suite ``name`` into ``out`` (default: the data dir); return its folder.
 
-    ``_override`` replaces SuiteDef fields (tests build small variants with it).
+    ``frames`` changes the descent frames per scene of a sequence suite (its folder in the
+    data dir is then ``NAME-framesN``). ``_override`` replaces SuiteDef fields (tests build
+    small variants with it).
     """
     d = get_suite(name)
     if _override:
         d = replace(d, **_override)
+    suffix = ""
+    if frames is not None and frames != d.frames:
+        if not d.frames:
+            raise InputError(f"suite {name!r} has no descent frames; --frames applies to sequence suites")
+        if not 2 <= frames <= 50:
+            raise InputError(f"--frames must be in 2..50, got {frames}")
+        d = replace(d, frames=frames)
+        suffix = f"-frames{frames}"
     if workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
     s = d.seed if seed is None else seed
-    folder = Path(out) if out is not None else suite_dir(name if seed is None else f"{name}-seed{s}")
+    folder = (
+        Path(out) if out is not None else suite_dir((name if seed is None else f"{name}-seed{s}") + suffix)
+    )
     header = _suite_header(d, s)
     _check_out_dir(folder, header)
     scenes_dir = folder / "scenes"
@@ -279,11 +337,12 @@ def build_suite(
         reason = _scene_ok(sd, spec) if spec.scene_id in built else None  # others verified above
         if reason is not None:
             raise HdabenchError(f"scene {spec.scene_id} failed verification after building: {reason}")
+        base = spec.scene if isinstance(spec, DescentSpec) else spec
         entries.append({
             "id": spec.scene_id,
             "split": split,
-            "terrain": spec.terrain.name,
-            "sun_elevation_deg": spec.sun_elevation_deg,
+            "terrain": base.terrain.name,
+            "sun_elevation_deg": base.sun_elevation_deg,
             "scene_sha256": scene_hash(sd),
         })  # fmt: skip
     splits = {k: [e["id"] for e in entries if e["split"] == k] for k in ("train", "val", "test")}

@@ -42,6 +42,20 @@ def render_nadir(
     ``shadow`` (True = cast shadow) black; draws the albedo field, then the sensor noise,
     from ``rng``."""
     albedo = albedo_map(dem_m.shape, rng)
+    return render_nadir_albedo(dem_m, gsd_m, incidence_deg, azimuth_deg, shadow, albedo, rng, sensor)
+
+
+def render_nadir_albedo(
+    dem_m: NDArray[np.floating],
+    gsd_m: float,
+    incidence_deg: float,
+    azimuth_deg: float,
+    shadow: NDArray[np.bool_],
+    albedo: NDArray[np.floating],
+    rng: np.random.Generator,
+    sensor: Sensor | None = None,
+) -> NDArray[np.float32]:
+    """:func:`render_nadir` with a given albedo field (draws only the sensor noise from ``rng``)."""
     radiance = reflectance(dem_m, gsd_m, incidence_deg, azimuth_deg, "lunar-lambert", albedo)
     radiance[shadow] = 0.0
     return expose(radiance, sensor or Sensor(), rng)

@@ -61,7 +61,18 @@ def reflectance(
     if model == "lambert":
         out = np.asarray(albedo) * mu0
     else:
-        mu = n[..., 2]
-        lw = mcewen_l(incidence_deg)
-        out = np.asarray(albedo) * (2.0 * lw * mu0 / (mu0 + mu) + (1.0 - lw) * mu0)
+        out = lunar_lambert(mu0, n[..., 2], incidence_deg, albedo)
     return np.asarray(out, dtype=np.float32)
+
+
+def lunar_lambert(
+    mu0: NDArray[np.floating],
+    mu: NDArray[np.floating],
+    phase_deg: NDArray[np.floating] | float,
+    albedo: NDArray[np.floating] | float,
+) -> NDArray[np.float64]:
+    """Lunar-Lambert I/F (McEwen 1991) from the cosines of incidence ``mu0`` (clipped at 0) and
+    emission ``mu`` on the facet, and the phase angle (deg; a scalar or one per pixel)."""
+    a = np.asarray(phase_deg, dtype=np.float64)
+    lw = 1.0 - 0.019 * a + 0.242e-3 * a**2 - 1.46e-6 * a**3 if a.ndim else mcewen_l(float(a))
+    return np.asarray(np.asarray(albedo) * (2.0 * lw * mu0 / (mu0 + mu) + (1.0 - lw) * mu0), dtype=np.float64)

@@ -17,7 +17,7 @@ from hdabench import __version__
 from hdabench.crs import local_metric_crs
 from hdabench.errors import HdabenchError
 from hdabench.landers import get_lander
-from hdabench.render.nadir import render_nadir
+from hdabench.render.nadir import albedo_map, render_nadir_albedo
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import Provenance, Scene, SceneInput, Sun, TruthLayers
 from hdabench.synth.terrain import TerrainClass, generate_terrain
@@ -66,6 +66,11 @@ class SceneSpec:
 
 def generate_scene(spec: SceneSpec) -> Scene:
     """Generate the scene described by ``spec`` (deterministic)."""
+    return generate_scene_albedo(spec)[0]
+
+
+def generate_scene_albedo(spec: SceneSpec) -> tuple[Scene, np.ndarray]:
+    """:func:`generate_scene`, and the albedo field its image was rendered with."""
     lander = get_lander(spec.lander)
     for attempt in range(MAX_ATTEMPTS):
         rng = np.random.default_rng(np.random.SeedSequence([spec.seed, spec.index, attempt]))
@@ -74,7 +79,8 @@ def generate_scene(spec: SceneSpec) -> Scene:
         azimuth = float(rng.uniform(0.0, 360.0))
         dem = terrain.dem_m
         shadow = cast_shadows(dem, spec.gsd_m, incidence, azimuth)
-        image = render_nadir(dem, spec.gsd_m, incidence, azimuth, shadow, rng)
+        albedo = albedo_map(dem.shape, rng)
+        image = render_nadir_albedo(dem, spec.gsd_m, incidence, azimuth, shadow, albedo, rng)
         truth = compute_truth(dem, spec.gsd_m, lander, spec.definition, shadow=shadow)
         if float(p_safe_map(truth.safe, spec.gsd_m, lander.dispersion_sigma_m).max()) >= MIN_P_SAFE:
             break
@@ -82,7 +88,7 @@ def generate_scene(spec: SceneSpec) -> Scene:
         raise HdabenchError(f"scene {spec.scene_id}: no safe site for {lander.name} in {MAX_ATTEMPTS} draws")
     half = spec.size * spec.gsd_m / 2.0
     crs = local_metric_crs("moon", spec.site_lat_deg, spec.site_lon_deg)
-    return Scene(
+    scene = Scene(
         input=SceneInput(
             id=spec.scene_id,
             body="moon",
@@ -112,3 +118,4 @@ def generate_scene(spec: SceneSpec) -> Scene:
             params={**spec.params(), "attempt": attempt},
         ),
     )
+    return scene, albedo
