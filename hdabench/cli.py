@@ -118,9 +118,8 @@ def _build_parser() -> argparse.ArgumentParser:
     e.add_argument(
         "--track",
         default="2d",
-        choices=("2d", "sequence"),
-        help="inputs the method may use: the nadir image (2d), or also the descent frames with "
-        "navigation poses (sequence; needs a sequence suite such as synth-moon-descent-v1)",
+        help="inputs the method may use: the nadir image (2d), or also the descent frames with navigation "
+        "poses (sequence; needs a sequence suite such as synth-moon-descent-v1)",
     )
     e.add_argument("--workers", type=int, default=1, help="parallel method processes")
     e.add_argument("--out", default="results", help="results root")

@@ -200,6 +200,11 @@ def _write_frames(tmp: Path, scene: Scene) -> dict[str, Any]:
     (tmp / "frames").mkdir()
     for fr, name in zip(scene.frames, names, strict=False):
         dn = np.rint(np.asarray(fr.image, dtype=np.float64) * levels)
+        if not np.array_equal((dn / levels).astype(np.float32), fr.image):
+            raise InputError(
+                f"scene {scene.id} {name}: frame values are not DN / {levels} of a {first.bits}-bit sensor; "
+                "the 16-bit frame file would change them"
+            )
         if not cv2.imwrite(str(tmp / "frames" / name), np.clip(dn, 0, levels).astype(np.uint16)):
             raise InputError(f"{tmp / 'frames' / name}: could not write the frame")
     write_model(tmp / "frames", cam, [(fr.R, fr.t) for fr in scene.frames], names)

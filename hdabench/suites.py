@@ -23,9 +23,9 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import HdabenchError, InputError, did_you_mean
 from hdabench.paths import suite_dir
+from hdabench.render.trajectory import GlideApproach
 from hdabench.scene_io import read_scene
 from hdabench.synth.craters import CraterPopulation
-from hdabench.render.trajectory import GlideApproach
 from hdabench.synth.descent import DescentSpec
 from hdabench.synth.scene_gen import GENERATOR, SceneSpec, generate_scene
 from hdabench.synth.terrain import TerrainClass

@@ -27,7 +27,12 @@ def make_scene(body="moon", with_extras=True) -> Scene:
     if with_extras:
         K = np.array([[500.0, 0, 32], [0, 500.0, 24], [0, 0, 1]])
         frames = (
-            DescentFrame(rng.random((48, 64)).astype(np.float32), K, np.eye(3), np.array([0, 0, 400.0])),
+            DescentFrame(
+                (rng.integers(0, 65536, (48, 64)) / 65535).astype(np.float32),
+                K,
+                np.eye(3),
+                np.array([0, 0, 400.0]),
+            ),
         )
     return Scene(
         input=SceneInput(
