@@ -238,14 +238,14 @@ class Scene:
     true_poses: tuple[FramePose, ...] = ()  # one per descent frame, where the poses are known
 
     def __post_init__(self) -> None:
+        if not isinstance(self.input, SceneInput):
+            raise InputError(f"Scene.input must be a SceneInput, got {type(self.input).__name__}")
         object.__setattr__(self, "true_poses", tuple(self.true_poses))
         if self.true_poses and len(self.true_poses) != len(self.input.frames):
             raise InputError(
                 f"scene {self.input.id}: {len(self.true_poses)} true poses "
                 f"for {len(self.input.frames)} frames"
             )
-        if not isinstance(self.input, SceneInput):
-            raise InputError(f"Scene.input must be a SceneInput, got {type(self.input).__name__}")
         if not isinstance(self.truth, TruthLayers):
             raise InputError(f"scene {self.input.id}: truth layers are required")
         if self.truth.dem_m.shape != self.shape:

@@ -182,12 +182,24 @@ def pixel_rays(
     cam: PinholeCamera, R: NDArray[np.floating], t: NDArray[np.floating]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """World origin (3,) and unit directions (height, width, 3) of the rays through pixel centres."""
+    cols, rows = np.meshgrid(np.arange(cam.width), np.arange(cam.height))
+    return rays_through(cam, R, t, cols + 0.5, rows + 0.5)
+
+
+def rays_through(
+    cam: PinholeCamera,
+    R: NDArray[np.floating],
+    t: NDArray[np.floating],
+    u: NDArray[np.floating],
+    v: NDArray[np.floating],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """World origin (3,) and unit directions (``u.shape`` + (3,)) of the rays through image
+    points ``(u, v)`` (pixel coordinates, COLMAP convention)."""
     Rm = np.asarray(R, dtype=np.float64)
-    u = (np.arange(cam.width) + 0.5 - cam.cx) / cam.fx
-    v = (np.arange(cam.height) + 0.5 - cam.cy) / cam.fy
-    d = np.empty((cam.height, cam.width, 3))
-    d[..., 0] = u[None, :]
-    d[..., 1] = v[:, None]
+    uu = np.asarray(u, dtype=np.float64)
+    d = np.empty((*uu.shape, 3))
+    d[..., 0] = (uu - cam.cx) / cam.fx
+    d[..., 1] = (np.asarray(v, dtype=np.float64) - cam.cy) / cam.fy
     d[..., 2] = 1.0
     d = d @ Rm  # rows of R are the camera axes in world coordinates: world dir = R.T @ d
     d /= np.linalg.norm(d, axis=-1, keepdims=True)

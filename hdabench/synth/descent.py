@@ -20,7 +20,7 @@ import numpy as np
 from scipy.ndimage import distance_transform_edt, gaussian_filter, map_coordinates
 
 from hdabench.errors import InputError
-from hdabench.render.camera import PinholeCamera, frame_camera, get_camera, pixel_rays
+from hdabench.render.camera import PinholeCamera, frame_camera, get_camera, rays_through
 from hdabench.render.nadir import albedo_map
 from hdabench.render.perspective import PERSPECTIVE_VERSION, HeightGrid, TerrainScene, render_frame
 from hdabench.render.trajectory import GlideApproach, Pose, glide_poses, navigation_estimate
@@ -72,10 +72,13 @@ class DescentSpec:
 
 def ground_extent(cam: PinholeCamera, poses: list[Pose], z_m: float) -> float:
     """Largest |x| or |y| (m) where the frames' border rays meet the plane z = ``z_m``."""
+    cu = np.arange(cam.width) + 0.5
+    rv = np.arange(cam.height) + 0.5
+    u = np.concatenate([cu, cu, np.full(cam.height, 0.5), np.full(cam.height, cam.width - 0.5)])
+    v = np.concatenate([np.full(cam.width, 0.5), np.full(cam.width, cam.height - 0.5), rv, rv])
     far = 0.0
-    for p in poses:
-        o, d = pixel_rays(cam, p.R, p.t)
-        edge = np.concatenate([d[0], d[-1], d[:, 0], d[:, -1]])
+    for p in poses:  # only the border pixels' rays
+        o, edge = rays_through(cam, p.R, p.t, u, v)
         if (edge[:, 2] >= -1e-6).any():
             raise InputError("a frame looks at or above the horizon; the approach is too oblique")
         s = (z_m - o[2]) / edge[:, 2]
