@@ -40,13 +40,14 @@ from hdabench.atomic import atomic_path, write_text_atomic
 from hdabench.errors import InputError
 from hdabench.landers import get_lander
 from hdabench.method import MethodOutputError, validate_detection
-from hdabench.metrics import hda_v1
+from hdabench.metrics import hda_v1, recon_v1
 from hdabench.paths import suite_dir
 from hdabench.registry import LoadedMethod, load_method
 from hdabench.scene_io import read_scene, read_scene_input
 
 SPLITS = ("train", "val", "test", "all")
 TRACKS = ("2d", "sequence")  # the lidar track comes with its sensor model
+RECON_TRACKS = ("sequence",)  # tracks scored with recon-v1 as well as hda-v1
 _PACKAGES = ("numpy", "scipy", "rasterio", "opencv-python-headless", "numba", "scikit-image", "pandas")
 
 
@@ -204,7 +205,7 @@ def evaluate(
     partial = limit is not None and limit < len(ids)
     ids = ids[:limit] if limit is not None else ids
     lm = load_method(method_spec, params)
-    cfg = hda_v1.MetricsConfig()
+    cfg = Scoring(hda_v1.MetricsConfig(), recon_v1.ReconConfig() if track in RECON_TRACKS else None)
     folder = Path(out) / suite_ref.name / lm.name / (run if track == "2d" else f"{run}-{track}")
     run_meta = {
         "method": {
@@ -223,18 +224,23 @@ def evaluate(
             "generator_version": suite_ref.meta.get("generator_version"),
         },
         "metrics": {
-            "version": cfg.version,
-            "signature": cfg.signature(),
-            "mc_seed": cfg.mc_seed,
-            "mc_samples": cfg.mc_samples,
-            "threshold": cfg.threshold,
+            "version": cfg.hda.version,
+            "signature": cfg.hda.signature(),
+            "mc_seed": cfg.hda.mc_seed,
+            "mc_samples": cfg.hda.mc_samples,
+            "threshold": cfg.hda.threshold,
+            **(
+                {"groups": {cfg.recon.version: {"signature": cfg.recon.signature()}}}
+                if cfg.recon is not None
+                else {}
+            ),
         },
         "truth_definition": suite_ref.meta.get("truth_definition"),
         "lander": suite_ref.meta.get("lander"),
         "track": track,
         "seeds": {
             "suite": suite_ref.meta.get("seed"),
-            "metrics_mc": cfg.mc_seed,
+            "metrics_mc": cfg.hda.mc_seed,
             "method": lm.params.get("seed"),
         },
         "packages": _versions(),
@@ -310,6 +316,7 @@ def _check_resume(folder: Path, run_meta: dict[str, Any]) -> list[dict[str, Any]
             run_meta["method"]["source_sha256"],
         ),
         "metrics signature": (old.get("metrics", {}).get("signature"), run_meta["metrics"]["signature"]),
+        "metric groups": (old.get("metrics", {}).get("groups"), run_meta["metrics"].get("groups")),
     }
     for what, (was, now) in checks.items():
         if was != now:
@@ -324,7 +331,7 @@ def _check_resume(folder: Path, run_meta: dict[str, Any]) -> list[dict[str, Any]
         table,
         dtype={"reason": str, "scene": str, "split": str, "status": str},
         keep_default_na=False,
-        na_values={c: [""] for c in hda_v1.METRIC_NAMES},
+        na_values={c: [""] for c in hda_v1.METRIC_NAMES + recon_v1.METRIC_NAMES},
     )
     return df.to_dict("records")
 
@@ -335,7 +342,14 @@ def _write_table(folder: Path, rows: list[dict[str, Any]]) -> None:
 
 
 def _summary(table: pd.DataFrame, run_meta: dict[str, Any], n: int) -> dict[str, Any]:
-    metrics = hda_v1.aggregate(table.to_dict("records"))
+    records = table.to_dict("records")
+    metrics = hda_v1.aggregate(records)
+    groups = run_meta["metrics"].get("groups", {})
+    if recon_v1.VERSION in groups:
+        metrics.update(recon_v1.aggregate(records))
+    higher = {m.name: m.higher_is_better for m in hda_v1.METRICS}
+    if recon_v1.VERSION in groups:
+        higher.update({m.name: m.higher_is_better for m in recon_v1.METRICS})
     return {
         "method": run_meta["method"]["name"],
         "method_version": run_meta["method"]["version"],
@@ -349,23 +363,39 @@ def _summary(table: pd.DataFrame, run_meta: dict[str, Any], n: int) -> dict[str,
         **metrics,
         "time_per_scene_s": float(table["time_s"].mean()),
         "time_per_mpx_s": float(table["time_s"].sum() / table["mpx"].sum()),
-        "higher_is_better": {m.name: m.higher_is_better for m in hda_v1.METRICS},
+        "metric_groups": [run_meta["metrics"]["version"], *groups],
+        "higher_is_better": higher,
     }
 
 
-def _score(scene_id: str, suite_ref: SuiteRef, status: str, payload: Any, t: float, cfg) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+@dataclass(frozen=True)
+class Scoring:
+    """The metric groups a run scores: ``hda-v1`` always, ``recon-v1`` on the tracks where a
+    method can reconstruct terrain (``RECON_TRACKS``)."""
+
+    hda: hda_v1.MetricsConfig
+    recon: recon_v1.ReconConfig | None = None
+
+    def worst(self) -> dict[str, float]:
+        """Every metric of every group at its worst value (a failed scene)."""
+        return {**hda_v1.worst_case(), **(recon_v1.worst_case() if self.recon else {})}
+
+
+def _score(
+    scene_id: str, suite_ref: SuiteRef, status: str, payload: Any, t: float, cfg: Scoring
+) -> dict[str, Any]:
     scene = read_scene(suite_ref.folder / "scenes" / scene_id)
     split = suite_ref.split_of(scene_id)
     if status == "ok":
         try:
             det = validate_detection(payload, scene.shape)
         except MethodOutputError as err:
-            return _row(
-                scene_id, split, "failed", f"invalid output: {err}", t, scene.shape, hda_v1.worst_case()
-            )
-        m = hda_v1.score_scene(det, scene.truth, get_lander(scene.lander), scene.gsd_m, cfg)
+            return _row(scene_id, split, "failed", f"invalid output: {err}", t, scene.shape, cfg.worst())
+        m = hda_v1.score_scene(det, scene.truth, get_lander(scene.lander), scene.gsd_m, cfg.hda)
+        if cfg.recon is not None:
+            m.update(recon_v1.score_dem(det.dem, scene.truth, cfg.recon))
         return _row(scene_id, split, "ok", "", t, scene.shape, m)
-    return _row(scene_id, split, "failed", str(payload), t, scene.shape, hda_v1.worst_case())
+    return _row(scene_id, split, "failed", str(payload), t, scene.shape, cfg.worst())
 
 
 def _load_input(suite_ref: SuiteRef, scene_id: str, needs_truth: bool, track: str = "2d") -> Any:
@@ -451,7 +481,10 @@ def format_summary(summary: dict[str, Any]) -> str:
         + (" (partial)" if summary.get("partial") else ""),
         f"{'metric':<18} {'value':>9}  better",
     ]
-    for m in hda_v1.METRICS:
+    metric_defs = list(hda_v1.METRICS)
+    if recon_v1.VERSION in summary.get("metric_groups", ()):
+        metric_defs += recon_v1.METRICS
+    for m in metric_defs:
         v = summary[m.name]
         lines.append(f"{m.name:<18} {v:>9.4f}  {'higher' if m.higher_is_better else 'lower'}")
     lines.append(f"{'time_per_scene_s':<18} {summary['time_per_scene_s']:>9.4f}  lower")

@@ -44,10 +44,13 @@ class Detection:
 
     ``safety``: float map on the scene grid, 1 = safe landing centre, 0 = hazard.
     ``sites``: up to 5 sites, best first.
+    ``dem``: optional reconstructed elevation map on the scene grid (m, in the scene's
+    map frame, NaN where not reconstructed), scored by the ``recon-v1`` metric group.
     """
 
     safety: NDArray[np.float32]
     sites: tuple[Site, ...] = ()
+    dem: NDArray[np.float32] | None = None
 
 
 class MethodOutputError(Exception):
@@ -84,4 +87,19 @@ def validate_detection(out: Any, shape: tuple[int, int]) -> Detection:
         if not (-0.5 <= row < shape[0] - 0.5 and -0.5 <= col < shape[1] - 0.5):
             raise MethodOutputError(f"site {n} at (row {row:g}, col {col:g}) is outside the {shape} grid")
         sites.append(Site(row, col, score))
-    return Detection(safety=safety, sites=tuple(sites))
+    return Detection(safety=safety, sites=tuple(sites), dem=_validate_dem(out.dem, shape))
+
+
+def _validate_dem(dem: Any, shape: tuple[int, int]) -> NDArray[np.float32] | None:
+    """A returned elevation map: None, or real values on the scene grid (NaN = not reconstructed)."""
+    if dem is None:
+        return None
+    arr = np.asarray(dem)
+    if arr.shape != shape:
+        raise MethodOutputError(f"dem has shape {arr.shape}, scene grid is {shape}")
+    if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.complexfloating):
+        raise MethodOutputError(f"dem dtype {arr.dtype} is not real-valued")
+    arr = arr.astype(np.float32)
+    if np.isinf(arr).any():
+        raise MethodOutputError("dem holds infinite values (use NaN where not reconstructed)")
+    return arr

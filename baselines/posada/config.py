@@ -8,6 +8,8 @@ from typing import Any
 
 from hdabench.errors import InputError
 
+BRANCHES = ("auto", "2d", "3d", "2d+3d")
+
 
 @dataclass(frozen=True)
 class PosadaConfig:
@@ -44,6 +46,27 @@ class PosadaConfig:
         slope_proxy_max: normalised brightness deviation scored 1 (2D stand-in for slope).
         roughness_proxy_max: normalised local contrast scored 1 (2D stand-in for roughness).
         n_sites: sites returned (<= 5).
+        branches: ``2d`` (the image map), ``3d`` (structure from motion and plane fits) or
+            ``2d+3d`` (both, fused); ``auto`` = ``2d+3d`` when the scene has descent frames
+            (the sequence track), else ``2d``.
+        orb_features, orb_fast_threshold: ORB keypoints per frame and FAST threshold.
+        match_gaps: frame i is matched with frames i + g for each g in this comma-separated
+            list (wide gaps give the long baselines that fix depth; consecutive frames of a
+            glide see the terrain from almost the same direction).
+        min_tri_angle_deg: points whose rays meet at a smaller angle are dropped (depth is
+            ill-conditioned there).
+        match_ratio: Lowe's ratio test on Hamming distances.
+        ransac_px: fundamental-matrix inlier threshold (px).
+        min_track: a point must be seen in at least this many frames.
+        klt_window_px, klt_fb_px, klt_min_distance_px: Lucas-Kanade window (px), the largest
+            forward-backward tracking error kept (px), and the spacing of new keypoints
+            from live tracks (px).
+        ba_iterations: bundle-adjustment iterations (Ceres).
+        max_reproj_px: points whose mean reprojection error after adjustment exceeds this are dropped.
+        sor_neighbours, sor_std_ratio: open3d statistical outlier removal.
+        dem_max_gap_m: a DEM cell is reconstructed when a point lies within this distance
+            (the cloud is interpolated linearly between points).
+        site_min_points: a site's plane fit needs at least this many points in the footprint.
     """
 
     clahe_clip_limit: float = 2.0
@@ -69,6 +92,23 @@ class PosadaConfig:
     slope_proxy_max: float = 0.5
     roughness_proxy_max: float = 1.0
     n_sites: int = 5
+    branches: str = "auto"
+    orb_features: int = 6000
+    orb_fast_threshold: int = 5
+    match_gaps: str = "1,2,4,8"
+    match_ratio: float = 0.8
+    ransac_px: float = 1.0
+    min_track: int = 3
+    klt_window_px: int = 21
+    klt_fb_px: float = 0.5
+    klt_min_distance_px: int = 8
+    min_tri_angle_deg: float = 6.0
+    ba_iterations: int = 30
+    max_reproj_px: float = 1.5
+    sor_neighbours: int = 16
+    sor_std_ratio: float = 2.5
+    dem_max_gap_m: float = 2.0
+    site_min_points: int = 6
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -100,6 +140,37 @@ class PosadaConfig:
         need(min(self.k_slope, self.k_roughness, self.k_area) >= 0, "k_slope", ">= 0 (all weights)")
         need(self.slope_proxy_max > 0 and self.roughness_proxy_max > 0, "slope_proxy_max", "> 0")
         need(1 <= self.n_sites <= 5, "n_sites", "in 1..5")
+        need(self.branches in BRANCHES, "branches", f"one of {', '.join(BRANCHES)}")
+        need(100 <= self.orb_features <= 100_000, "orb_features", "in 100..100000")
+        need(1 <= self.orb_fast_threshold <= 100, "orb_fast_threshold", "in 1..100")
+        need(bool(self.gaps), "match_gaps", "a comma-separated list of frame gaps in 1..100")
+        need(0 <= self.min_tri_angle_deg < 90, "min_tri_angle_deg", "in [0, 90)")
+        need(0 < self.match_ratio <= 1, "match_ratio", "in (0, 1]")
+        need(self.ransac_px > 0 and self.max_reproj_px > 0, "ransac_px", "> 0 (and max_reproj_px > 0)")
+        need(self.min_track >= 2, "min_track", ">= 2")
+        need(5 <= self.klt_window_px <= 101, "klt_window_px", "in 5..101")
+        need(
+            self.klt_fb_px > 0 and self.klt_min_distance_px >= 1,
+            "klt_fb_px",
+            "> 0 (and klt_min_distance_px >= 1)",
+        )
+        need(0 <= self.ba_iterations <= 1000, "ba_iterations", "in 0..1000")
+        need(
+            self.sor_neighbours >= 2 and self.sor_std_ratio > 0,
+            "sor_neighbours",
+            ">= 2 (and sor_std_ratio > 0)",
+        )
+        need(self.dem_max_gap_m > 0, "dem_max_gap_m", "> 0")
+        need(self.site_min_points >= 3, "site_min_points", ">= 3")
+
+    @property
+    def gaps(self) -> tuple[int, ...]:
+        """``match_gaps`` parsed (empty when malformed)."""
+        try:
+            g = tuple(sorted({int(v) for v in self.match_gaps.split(",")}))
+        except ValueError:
+            return ()
+        return g if g and all(1 <= v <= 100 for v in g) else ()
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -116,7 +187,11 @@ class PosadaConfig:
                 raise InputError(f"unknown posada parameter {name!r}{did_you_mean(name, list(known))}")
             default = getattr(cls(), name)
             try:
-                if v is None or isinstance(default, type(None)):
+                if isinstance(default, str):
+                    if isinstance(v, bool) or not isinstance(v, str | int):
+                        raise ValueError
+                    values[name] = str(v)
+                elif v is None or isinstance(default, type(None)):
                     values[name] = None if v is None else float(v)
                 elif isinstance(default, bool):
                     values[name] = bool(v)

@@ -1,4 +1,5 @@
-"""``posada``: the seed thesis' HDA pipeline, 2D branch, as an hdabench method."""
+"""``posada``: the seed thesis' HDA pipeline as an hdabench method: the 2D vision map, the
+3D map from the descent frames (structure from motion and plane fits), and their fusion."""
 
 from __future__ import annotations
 
@@ -7,10 +8,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from hdabench.baselines.posada import stages
+from hdabench.baselines.posada import sfm, stages, terrain3d
 from hdabench.baselines.posada.config import PosadaConfig
 from numpy.typing import NDArray
 
+from hdabench.errors import InputError
 from hdabench.landers import get_lander
 from hdabench.method import Detection, Site
 from hdabench.scene import SceneInput
@@ -36,12 +38,65 @@ class PosadaResult:
     footprint_radius_px: float
     vfde_radius_px: float
     times_s: dict[str, float] = field(default_factory=dict)
+    branches: str = "2d"
+    terrain: Terrain3D | None = None
+
+
+@dataclass
+class Terrain3D:
+    """The 3D branch's products on the scene grid: the cloud, its DEM (m, NaN = not
+    reconstructed), footprint slope (deg) and roughness (m), and the 3D safety score
+    (0.5 at the lander's limits, NaN where the footprint is not fully reconstructed)."""
+
+    cloud: sfm.Cloud
+    dem: NDArray[np.float32]
+    slope_deg: NDArray[np.float32]
+    roughness_m: NDArray[np.float32]
+    score: NDArray[np.float32]
+    planes: terrain3d.SitePlanes
+    times_s: dict[str, float] = field(default_factory=dict)
+
+
+def run_terrain3d(scene: SceneInput, cfg: PosadaConfig) -> Terrain3D:
+    """The 3D branch on a scene's descent frames (:mod:`.sfm`, :mod:`.terrain3d`)."""
+    lander = get_lander(scene.lander)
+    t = time.perf_counter()
+    cloud = sfm.reconstruct(scene.frames, cfg)
+    t1 = time.perf_counter()
+    dem = terrain3d.grid_dem(cloud.points, scene.transform, scene.shape, scene.gsd_m, cfg.dem_max_gap_m)
+    slope, rough, score = terrain3d.hazard_score(dem, scene.gsd_m, lander)
+    times = {**cloud.times_s, "dem": time.perf_counter() - t1, "sfm_total": t1 - t}
+    return Terrain3D(
+        cloud, dem, slope, rough, score, terrain3d.SitePlanes(cloud.points, scene.transform), times
+    )
+
+
+def resolve_branches(cfg: PosadaConfig, has_frames: bool) -> str:
+    """``auto``: ``2d+3d`` with descent frames, else ``2d``; a 3D branch without frames is an error."""
+    b = cfg.branches if cfg.branches != "auto" else ("2d+3d" if has_frames else "2d")
+    if "3d" in b and not has_frames:
+        raise InputError(
+            f"posada branches={b}: the 3D branch needs descent frames "
+            "(eval --track sequence on a sequence suite)"
+        )
+    return b
 
 
 def run_pipeline(
-    image: NDArray[Any], gsd_m: float, lander_name: str = "nova-c", cfg: PosadaConfig | None = None
+    image: NDArray[Any],
+    gsd_m: float,
+    lander_name: str = "nova-c",
+    cfg: PosadaConfig | None = None,
+    terrain: Terrain3D | None = None,
+    branches: str = "2d",
 ) -> PosadaResult:
-    """Run the 2D branch on one frame; returns all stages with per-stage times."""
+    """Run the pipeline on the scene image; returns all stages with per-stage times.
+
+    ``branches`` ``2d``: the image map alone. With the 3D branch's ``terrain``:
+    ``2d+3d`` frees a cell only where the 2D occupancy grid frees it and the 3D score does
+    not call it a hazard (cells the cloud does not cover keep the 2D verdict); ``3d`` frees
+    the cells the 3D score calls safe. Sites are then scored with the plane fits.
+    """
     cfg = cfg or PosadaConfig()
     lander = get_lander(lander_name)
     times: dict[str, float] = {}
@@ -66,7 +121,22 @@ def run_pipeline(
     tick("quadtree")
     r_fp = lander.footprint_diameter_m / 2.0 / gsd_m
     r_vfde = r_fp + cfg.dispersion_sigmas * lander.dispersion_sigma_m / gsd_m
-    safety, dist, cands = stages.safety_and_sites(free, img01, usable, r_fp, r_vfde, gsd_m, cfg)
+    measured = None
+    if terrain is not None and "3d" in branches:
+        with np.errstate(invalid="ignore"):
+            hazard3d = terrain.score < 0.5  # NaN (not reconstructed) compares False
+            safe3d = terrain.score >= 0.5
+        free = free & ~hazard3d if branches == "2d+3d" else safe3d
+        usable = usable or branches == "3d"
+        radius_m = lander.footprint_diameter_m / 2.0
+
+        def measured(r: int, c: int) -> tuple[float, float, float, float] | None:
+            fit = terrain.planes.at(r, c, radius_m, cfg.site_min_points)
+            if fit is None:
+                return None
+            return fit.slope_deg, fit.roughness_m, lander.max_slope_deg, lander.max_roughness_m
+
+    safety, dist, cands = stages.safety_and_sites(free, img01, usable, r_fp, r_vfde, gsd_m, cfg, measured)
     sites = tuple(
         Site(float(c.row), float(c.col), float((cfg.k_slope + cfg.k_roughness + cfg.k_area) / c.cost))
         for c in cands[: cfg.n_sites]
@@ -74,22 +144,34 @@ def run_pipeline(
     tick("safety_sites")
     times["total"] = sum(times.values())
     return PosadaResult(
-        img01, usable, enh, labels, s_px, st, cond, qt, free, safety, dist, cands, sites, r_fp, r_vfde, times
-    )
+        img01, usable, enh, labels, s_px, st, cond, qt, free, safety, dist, cands, sites, r_fp, r_vfde, times,
+        branches, terrain,
+    )  # fmt: skip
 
 
 class Posada:
-    """Reference HDA pipeline of the seed thesis (Posada 2020), 2D branch."""
+    """Reference HDA pipeline of the seed thesis (Posada 2020): 2D map, 3D map, fusion.
 
-    version = "1"
+    ``version`` 2 adds the 3D branch; on the 2d track (``branches`` resolving to ``2d``)
+    its answers are those of version 1.
+    """
+
+    version = "2"
 
     def __init__(self, **params: Any) -> None:
         self.config = PosadaConfig.from_params(params)
         self.params = self.config.to_dict()
 
     def __call__(self, scene: SceneInput) -> Detection:
-        res = run_pipeline(scene.image, scene.gsd_m, scene.lander, self.config)
-        return Detection(safety=res.safety, sites=res.sites)
+        res = self.run(scene)
+        dem = res.terrain.dem if res.terrain is not None else None
+        return Detection(safety=res.safety, sites=res.sites, dem=dem)
+
+    def run(self, scene: SceneInput) -> PosadaResult:
+        """Every stage of the pipeline on one scene."""
+        branches = resolve_branches(self.config, bool(scene.frames))
+        terrain = run_terrain3d(scene, self.config) if "3d" in branches else None
+        return run_pipeline(scene.image, scene.gsd_m, scene.lander, self.config, terrain, branches)
 
     def draw_stages(self, image: Any, gsd_m: float, lander: str, title: str, out: Any) -> Any:
         """Stage figure (enhanced image, superpixels, labels, quadtree, occupancy, sites)."""

@@ -7,6 +7,7 @@ avoidance for the NOVA-C lunar lander", M.S. thesis, Embry-Riddle 2020) unless n
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -252,6 +253,7 @@ def safety_and_sites(
     vfde_radius_px: float,
     gsd_m: float,
     cfg: PosadaConfig,
+    measured: Callable[[int, int], tuple[float, float, float, float] | None] | None = None,
 ) -> tuple[NDArray[np.float32], NDArray[np.float32], list[SiteCandidate]]:
     """Landing-centre safety map and the scored candidate sites.
 
@@ -268,6 +270,10 @@ def safety_and_sites(
     than level ground); roughness - the local intensity standard deviation relative to
     the kept terrain's (texture from rocks and small craters). Area is the safe region's
     area: 1 at one VFDE area, 10 at ``area_full_factor`` VFDE areas.
+
+    With the 3D branch, ``measured(row, col)`` gives the site's plane-fit slope (deg) and
+    roughness (m) with their allowable limits, or None where the cloud is too thin; those
+    replace the stand-ins (the thesis' J uses measured slope and roughness, Table 4.1).
     """
     h, w = free.shape
     if not usable or not free.any():
@@ -314,8 +320,13 @@ def safety_and_sites(
         slope_p = abs(float(patch.mean()) - ref_mean) / ref_mean if ref_mean > 0 else 1.0
         rough_p = float(patch.std()) / ref_std if ref_std > 0 else 1.0
         area = float(areas_px[safe_lab[r, c]]) * gsd_m**2
-        s_s = linear_score(slope_p, cfg.slope_proxy_max)
-        r_s = linear_score(rough_p, cfg.roughness_proxy_max)
+        got = measured(r, c) if measured is not None else None
+        if got is not None and all(math.isfinite(v) for v in got):
+            slope_p, rough_p = got[0], got[1]
+            s_s, r_s = linear_score(got[0], got[2]), linear_score(got[1], got[3])
+        else:
+            s_s = linear_score(slope_p, cfg.slope_proxy_max)
+            r_s = linear_score(rough_p, cfg.roughness_proxy_max)
         a_s = float(
             1.0 + 9.0 * min(max((area - vfde_area_m2) / ((cfg.area_full_factor - 1) * vfde_area_m2), 0), 1)
         )

@@ -1,0 +1,401 @@
+"""The 3D branch of the reference pipeline: structure from motion over the descent frames.
+
+Seed thesis (Posada 2020) sec. 2.2.5 (ORB), 2.2.7 (structure from motion) and 2.2.8 (plane
+fitting, eqs. 2.9-2.14). The thesis runs a generic SfM pipeline (Fig. 2.14) on the descent
+frames; here the poses are not unknown: the lander's navigation gives every frame's pose
+with errors of about 1 m and 0.05 deg, so the branch is *known-pose* SfM:
+
+1. ORB features per frame (OpenCV; Rublee et al. 2011), as the thesis chose them for their
+   speed on flight hardware. A CLAHE stretch first makes FAST find corners on frames taken
+   at 5 deg sun, where most of the image is a few DN above black.
+2. Matches between every frame and the next ``match_gaps`` frames (Hamming distance, Lowe's
+   ratio test), kept when they agree with a fundamental matrix (OpenCV USAC-MAGSAC).
+3. Tracks: connected components of the match graph (a track seen twice in one frame is
+   dropped); tracks of at least ``min_track`` frames are triangulated with the navigation
+   poses (linear multi-view DLT, Hartley & Zisserman 2004 sec. 12.2).
+4. Bundle adjustment with pycolmap (Ceres) refines points and poses with the intrinsics
+   held; the gauge (position, attitude and scale of the whole block) is then fixed by the
+   similarity that best maps the refined camera centres onto the navigation centres
+   (pycolmap ``estimate_sim3d``), so the cloud is in the scene's map frame with the
+   navigation errors averaged over all frames.
+5. Points with a reprojection error above ``max_reproj_px`` are dropped, then open3d's
+   statistical outlier removal (the thesis' outlier filter before the plane fit, sec. 2.2.8).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import cv2
+import numpy as np
+from hdabench.baselines.posada.config import PosadaConfig
+from numpy.typing import NDArray
+
+from hdabench.scene import DescentFrame
+
+
+@dataclass
+class Cloud:
+    """The reconstructed point cloud and what made it.
+
+    ``points`` (N x 3, m, scene map frame); ``reproj_px`` each point's mean reprojection
+    error after adjustment; ``n_views`` its track length; ``angle_deg`` the widest angle
+    between its rays; ``centres_nav`` and ``centres_refined`` the camera centres (F x 3, m)
+    before and after adjustment.
+    """
+
+    points: NDArray[np.float64]
+    reproj_px: NDArray[np.float64]
+    n_views: NDArray[np.int64]
+    angle_deg: NDArray[np.float64]
+    centres_nav: NDArray[np.float64]
+    centres_refined: NDArray[np.float64]
+    n_features: int = 0
+    n_tracks: int = 0
+    times_s: dict[str, float] = field(default_factory=dict)
+
+
+def _u8(image: NDArray[np.float32]) -> NDArray[np.uint8]:
+    """A frame as 8 bits for feature tracking: a global square-root stretch between the
+    0.5 and 99.5 percentiles (monotonic and the same over the whole frame, so brightness
+    constancy between frames holds; the root lifts the dark terrain of low-sun frames)."""
+    step = max(1, int(math.sqrt(image.size / 250_000)))
+    lo, hi = np.percentile(image[::step, ::step], [0.5, 99.5])
+    x = np.clip((image - lo) / max(float(hi - lo), 1e-12), 0.0, 1.0)
+    return np.rint(np.sqrt(x) * 255.0).astype(np.uint8)
+
+
+def _detect(
+    img: NDArray[np.uint8], mask: NDArray[np.uint8], n: int, cfg: PosadaConfig
+) -> NDArray[np.float32]:
+    """ORB keypoints (OpenCV's FAST corners with the Harris ranking of ORB, over an image
+    pyramid) where ``mask`` is non-zero; pixel (x, y), OpenCV convention."""
+    if n <= 0:
+        return np.zeros((0, 2), np.float32)
+    orb = cv2.ORB_create(  # type: ignore[attr-defined]
+        nfeatures=n, fastThreshold=cfg.orb_fast_threshold, edgeThreshold=15, patchSize=15
+    )
+    kps = orb.detect(img, mask)
+    return np.array([k.pt for k in kps], np.float32).reshape(-1, 2)
+
+
+INIT_REPROJ_PX = 20.0
+INIT_ANGLE_DEG = 1.0
+Pose = tuple[NDArray[np.float64], NDArray[np.float64]]  # R (3x3), t (3): x_cam = R X + t
+Track = tuple[NDArray[np.int64], NDArray[np.float64]]  # frame indices, (n, 2) pixel (x, y), COLMAP convention
+
+
+def ground_homography(
+    K: NDArray[np.float64],
+    pose_a: tuple[NDArray[np.float64], NDArray[np.float64]],
+    pose_b: tuple[NDArray[np.float64], NDArray[np.float64]],
+    ground_z: float,
+) -> NDArray[np.float64]:
+    """The homography that maps pixels of view a to view b through the level plane z = ground_z
+    (Hartley & Zisserman 2004 eq. 13.2, plane-induced homography)."""
+    (Ra, ta), (Rb, tb) = pose_a, pose_b
+
+    def plane_to_image(R: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64]:
+        # X = (x, y, ground_z): x_img ~ K (R[:, 0] x + R[:, 1] y + R[:, 2] z0 + t)
+        return K @ np.column_stack([R[:, 0], R[:, 1], R[:, 2] * ground_z + t])
+
+    return plane_to_image(Rb, tb) @ np.linalg.inv(plane_to_image(Ra, ta))
+
+
+def track_features(
+    frames: tuple[DescentFrame, ...],
+    cfg: PosadaConfig,
+    poses: list[tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None,
+    ground_z: float | None = None,
+) -> tuple[list[Track], int]:
+    """ORB keypoints tracked through the sequence with pyramidal Lucas-Kanade (Bouguet 2000).
+
+    Why not ORB descriptor matching: ORB locates a keypoint only as well as its pyramid
+    level allows (about 0.5 px here), and between frames of a glide the rays to a ground
+    point meet at a few degrees, so 0.5 px becomes metres of depth. Lucas-Kanade follows
+    each point to a few hundredths of a pixel per step and keeps it through all the frames,
+    which gives the whole trajectory's 15 deg of parallax. Lucas-Kanade's translation model
+    is biased when the view zooms (about 5 % per frame on the glide), and the bias runs
+    along the epipolar lines, where it becomes depth error without reprojection error; so
+    when ``poses`` and a ``ground_z`` are given, the previous frame is first warped by the
+    homography of the level ground plane (:func:`ground_homography`) and the points are
+    refined against that warped frame. Every step is checked by
+    tracking back (forward-backward error <= ``klt_fb_px``) and by a fundamental matrix
+    (USAC-MAGSAC, ``ransac_px``); lost points are replaced by new ORB keypoints away from
+    the live ones. Returns the tracks of at least ``min_track`` frames and the number of
+    keypoints detected.
+    """
+    imgs = [_u8(f.image) for f in frames]
+    h, w = imgs[0].shape
+    lk: dict[str, Any] = {"winSize": (cfg.klt_window_px, cfg.klt_window_px), "maxLevel": 3,
+          "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)}  # fmt: skip
+    done: list[Track] = []
+    live_pts = _detect(imgs[0], np.full((h, w), 255, np.uint8), cfg.orb_features, cfg)
+    live_hist: list[list[tuple[int, float, float]]] = [[(0, float(x), float(y))] for x, y in live_pts]
+    n_detected = len(live_pts)
+
+    def retire(idx: NDArray[np.int64]) -> None:
+        for i in idx:
+            hist = live_hist[i]
+            if len(hist) >= cfg.min_track:
+                fr = np.array([k for k, _, _ in hist], np.int64)
+                uv = np.array([(x + 0.5, y + 0.5) for _, x, y in hist])
+                done.append((fr, uv))
+
+    for k in range(1, len(frames)):
+        if len(live_pts):
+            prev: Any = imgs[k - 1]
+            start: Any = live_pts
+            if poses is not None and ground_z is not None:
+                H = ground_homography(frames[k].K, poses[k - 1], poses[k], ground_z)
+                # pixel centres are at integer coordinates in OpenCV's convention here
+                prev = cv2.warpPerspective(prev, H, (w, h), flags=cv2.INTER_LINEAR)
+                start = (
+                    cv2.perspectiveTransform(live_pts.reshape(-1, 1, 2), H).reshape(-1, 2).astype(np.float32)
+                )
+            nxt, st, _ = cv2.calcOpticalFlowPyrLK(prev, imgs[k], start, None, **lk)
+            back, st2, _ = cv2.calcOpticalFlowPyrLK(imgs[k], prev, nxt, None, **lk)
+            ok = (st.ravel() == 1) & (st2.ravel() == 1)
+            ok &= np.linalg.norm(back - start, axis=1) <= cfg.klt_fb_px
+            ok &= (nxt[:, 0] >= 0) & (nxt[:, 0] <= w - 1) & (nxt[:, 1] >= 0) & (nxt[:, 1] <= h - 1)
+            if ok.sum() >= 16:
+                _, inl = cv2.findFundamentalMat(
+                    live_pts[ok], nxt[ok], cv2.USAC_MAGSAC, cfg.ransac_px, 0.999, 10_000
+                )
+                if inl is not None:
+                    sel = np.flatnonzero(ok)
+                    ok[sel[inl.ravel() == 0]] = False
+            retire(np.flatnonzero(~ok))
+            keep = np.flatnonzero(ok)
+            live_pts = np.asarray(nxt[keep], np.float32)
+            live_hist = [live_hist[i] for i in keep]
+            for hist, (x, y) in zip(live_hist, live_pts, strict=True):
+                hist.append((k, float(x), float(y)))
+        if k < len(frames) - cfg.min_track + 1:  # a new point could still reach min_track
+            mask = np.full((h, w), 255, np.uint8)
+            for x, y in live_pts:
+                cv2.circle(mask, (int(x), int(y)), cfg.klt_min_distance_px, 0, -1)
+            new = _detect(imgs[k], mask, cfg.orb_features - len(live_pts), cfg)
+            n_detected += len(new)
+            live_pts = np.vstack([live_pts.reshape(-1, 2), new]).astype(np.float32)
+            live_hist += [[(k, float(x), float(y))] for x, y in new]
+    retire(np.arange(len(live_hist), dtype=np.int64))
+    return done, n_detected
+
+
+def triangulate(
+    trks: list[Track],
+    projections: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Linear multi-view triangulation (DLT), batched by track length; N x 3 points."""
+    pts = np.zeros((len(trks), 3))
+    by_len: dict[int, list[int]] = {}
+    for k, (fr, _) in enumerate(trks):
+        by_len.setdefault(fr.size, []).append(k)
+    for ks in by_len.values():
+        fr = np.array([trks[k][0] for k in ks])  # (m, n)
+        uv = np.array([trks[k][1] for k in ks], np.float64)  # (m, n, 2)
+        P = projections[fr]  # (m, n, 3, 4)
+        rows_u = uv[..., 0:1] * P[..., 2, :] - P[..., 0, :]
+        rows_v = uv[..., 1:2] * P[..., 2, :] - P[..., 1, :]
+        A = np.concatenate([rows_u, rows_v], axis=1)  # (m, 2n, 4)
+        A /= np.linalg.norm(A, axis=2, keepdims=True)
+        _, _, vt = np.linalg.svd(A)
+        X = vt[:, -1, :]
+        pts[ks] = X[:, :3] / X[:, 3:4]
+    return pts
+
+
+def triangulation_angle_deg(
+    points: NDArray[np.float64], centres: NDArray[np.float64], trks: list[Track]
+) -> NDArray[np.float64]:
+    """Angle (deg) at each point between the rays to the first and last camera of its track
+    (frames are in flight order, so these are the widest-apart views)."""
+    first = centres[np.array([fr.min() for fr, _ in trks])]
+    last = centres[np.array([fr.max() for fr, _ in trks])]
+    a, b = first - points, last - points
+    cos = np.einsum("ij,ij->i", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def initial_points(
+    trks: list[Track], projections: NDArray[np.float64], nav_centres: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """DLT points with the navigation poses, and which are fit to start the adjustment: in
+    front of every camera, within ``INIT_REPROJ_PX`` of every observation (the navigation
+    errors alone move a point by a few pixels) and seen over at least ``INIT_ANGLE_DEG``."""
+    pts = triangulate(trks, projections)
+    ok = np.isfinite(pts).all(axis=1) & (triangulation_angle_deg(pts, nav_centres, trks) >= INIT_ANGLE_DEG)
+    for k, (fr, uv) in enumerate(trks):
+        if not ok[k]:
+            continue
+        x = projections[fr] @ np.r_[pts[k], 1.0]  # (n, 3)
+        if (x[:, 2] <= 0).any() or (np.abs(x[:, :2] / x[:, 2:3] - uv).max() > INIT_REPROJ_PX):
+            ok[k] = False
+    return pts, ok
+
+
+def align_to_navigation(
+    R_block: NDArray[np.float64],
+    C_block: NDArray[np.float64],
+    R_nav: NDArray[np.float64],
+    C_nav: NDArray[np.float64],
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+    """The similarity X_map = s A X_block + T that best puts an adjusted block on the
+    navigation poses. A glide's camera centres lie almost on a line, so centres alone leave
+    the roll about that line free (a centre-only fit, e.g. Umeyama's, picks it from noise);
+    the rotation A is therefore the chordal mean of R_nav_i^T R_block_i over the frames (the
+    camera attitudes fix it), then s and T are least squares on the centres given A."""
+    M = np.einsum("kji,kjl->il", R_nav, R_block)  # sum of R_nav^T R_block
+    u, _, vt = np.linalg.svd(M)
+    A = u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt
+    D = C_block @ A.T
+    dc, cc = D - D.mean(axis=0), C_nav - C_nav.mean(axis=0)
+    denom = float(np.sum(dc * dc))
+    s = float(np.sum(dc * cc) / denom) if denom > 0 else 1.0
+    return s, A, C_nav.mean(axis=0) - s * D.mean(axis=0)
+
+
+def _rigid(R: NDArray[np.float64], t: NDArray[np.float64]) -> Any:
+    import pycolmap
+
+    return pycolmap.Rigid3d(np.hstack([R, t.reshape(3, 1)]))
+
+
+def bundle_adjust(
+    frames: tuple[DescentFrame, ...],
+    trks: list[Track],
+    points: NDArray[np.float64],
+    cfg: PosadaConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], list[Pose]]:
+    """Refine points and poses with pycolmap's bundle adjuster, intrinsics held, then fix the
+    gauge on the navigation centres. Returns points, their reprojection errors (px), the
+    navigation and refined camera centres, and the refined poses (R, t)."""
+    import pycolmap
+
+    h, w = frames[0].image.shape
+    rec = pycolmap.Reconstruction()
+    nav_c = np.array([-f.R.T @ f.t for f in frames])
+    # each image's observations, in track order: (track, point2D index) per frame
+    kp: list[list[tuple[float, float]]] = [[] for _ in frames]
+    elems: list[list[tuple[int, int]]] = []
+    for fr, uv in trks:
+        el = []
+        for f_, (x, y) in zip(fr, uv, strict=True):
+            el.append((int(f_) + 1, len(kp[f_])))
+            kp[f_].append((float(x), float(y)))
+        elems.append(el)
+    for k, f in enumerate(frames):
+        K = f.K
+        cam = pycolmap.Camera(
+            model="PINHOLE", width=w, height=h, params=[K[0, 0], K[1, 1], K[0, 2], K[1, 2]], camera_id=k + 1
+        )
+        rec.add_camera_with_trivial_rig(cam)
+        im = pycolmap.Image(
+            name=f"{k:04d}",
+            keypoints=np.array(kp[k], np.float64).reshape(-1, 2),
+            camera_id=k + 1,
+            image_id=k + 1,
+        )
+        rec.add_image_with_trivial_frame(im, _rigid(f.R, f.t))
+    ids = []
+    for el, X in zip(elems, points, strict=True):
+        track = pycolmap.Track()
+        for image_id, idx in el:
+            track.add_element(image_id, idx)
+        ids.append(rec.add_point3D(X, track))
+    opts = pycolmap.BundleAdjustmentOptions()
+    opts.refine_focal_length = False
+    opts.refine_principal_point = False
+    opts.refine_extra_params = False
+    opts.print_summary = False
+    opts.ceres.loss_function_type = pycolmap.LossFunctionType.CAUCHY
+    opts.ceres.solver_options.max_num_iterations = cfg.ba_iterations
+    opts.ceres.solver_options.num_threads = 2
+    if cfg.ba_iterations > 0:
+        config = pycolmap.BundleAdjustmentConfig()
+        for k in range(len(frames)):
+            config.add_image(k + 1)
+        config.fix_gauge(pycolmap.BundleAdjustmentGauge.TWO_CAMS_FROM_WORLD)
+        pycolmap.create_default_bundle_adjuster(opts, config, rec).solve()
+    ref_c = np.array([rec.image(k + 1).projection_center() for k in range(len(frames))])
+    ref_R = np.array([rec.image(k + 1).cam_from_world().rotation.matrix() for k in range(len(frames))])
+    scale, rot, trans = align_to_navigation(ref_R, ref_c, np.array([f.R for f in frames]), nav_c)
+    rec.transform(pycolmap.Sim3d(scale, pycolmap.Rotation3d(rot), trans))
+    rec.update_point_3d_errors()
+    # the adjuster may drop degenerate points: they come back as NaN
+    pts = np.array([rec.point3D(i).xyz if rec.exists_point3D(i) else (np.nan,) * 3 for i in ids]).reshape(
+        -1, 3
+    )
+    err = np.array([rec.point3D(i).error if rec.exists_point3D(i) else np.inf for i in ids])
+    ref_c = np.array([rec.image(k + 1).projection_center() for k in range(len(frames))])
+    poses = []
+    for k in range(len(frames)):
+        m = rec.image(k + 1).cam_from_world().matrix()
+        poses.append((np.array(m[:, :3]), np.array(m[:, 3])))
+    return pts, err, nav_c, ref_c, poses
+
+
+def reconstruct(frames: tuple[DescentFrame, ...], cfg: PosadaConfig) -> Cloud:
+    """Known-pose structure from motion over the frames (module docstring); the cloud in the map frame.
+
+    Two passes: the first tracks a quarter of the keypoints without warping to find the
+    ground level (median height of its cloud) and refined poses; the second tracks all of
+    them against ground-plane-warped frames (:func:`track_features`) and gives the cloud.
+    """
+    times: dict[str, float] = {}
+    t = time.perf_counter()
+
+    def tick(name: str) -> None:
+        nonlocal t
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t
+        t = now
+
+    nav_c = np.array([-f.R.T @ f.t for f in frames]).reshape(-1, 3)
+    empty = Cloud(
+        np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64), np.zeros(0), nav_c, nav_c, times_s=times
+    )
+    if len(frames) < max(2, cfg.min_track):
+        return empty
+    P = np.array([f.K @ np.hstack([f.R, f.t.reshape(3, 1)]) for f in frames])
+    first = replace(cfg, orb_features=max(100, cfg.orb_features // 4))
+    trks, _ = track_features(frames, first)
+    tick("klt")
+    pts, ok = initial_points(trks, P, nav_c)
+    trks = [tr for tr, o in zip(trks, ok, strict=True) if o]
+    if len(trks) < 8:
+        return empty
+    pts, err, _, _, poses = bundle_adjust(frames, trks, pts[ok], first)
+    ok = np.isfinite(pts).all(axis=1) & (err <= cfg.max_reproj_px)
+    if ok.sum() < 8:
+        return empty
+    ground_z = float(np.median(pts[ok, 2]))
+    tick("bundle_adjust")
+    trks, empty.n_features = track_features(frames, cfg, poses, ground_z)
+    empty.n_tracks = len(trks)
+    tick("klt")
+    pts, ok = initial_points(trks, P, nav_c)
+    trks = [tr for tr, o in zip(trks, ok, strict=True) if o]
+    pts = pts[ok]
+    tick("triangulate")
+    if len(trks) < 8:
+        return empty
+    pts, err, nav_c, ref_c, _ = bundle_adjust(frames, trks, pts, cfg)
+    tick("bundle_adjust")
+    n_views = np.array([fr.size for fr, _ in trks], np.int64)
+    angle = triangulation_angle_deg(pts, ref_c, trks)
+    keep = np.isfinite(pts).all(axis=1) & (err <= cfg.max_reproj_px) & (angle >= cfg.min_tri_angle_deg)
+    pts, err, n_views, angle = pts[keep], err[keep], n_views[keep], angle[keep]
+    if len(pts) > cfg.sor_neighbours:
+        import open3d as o3d
+
+        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+        _, kept = pcd.remove_statistical_outlier(nb_neighbors=cfg.sor_neighbours, std_ratio=cfg.sor_std_ratio)
+        idx = np.asarray(kept, np.int64)
+        pts, err, n_views, angle = pts[idx], err[idx], n_views[idx], angle[idx]
+    tick("outliers")
+    return Cloud(pts, err, n_views, angle, nav_c, ref_c, empty.n_features, empty.n_tracks, times)
