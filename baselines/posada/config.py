@@ -64,8 +64,9 @@ class PosadaConfig:
         ba_iterations: bundle-adjustment iterations (Ceres).
         max_reproj_px: points whose mean reprojection error after adjustment exceeds this are dropped.
         sor_neighbours, sor_std_ratio: open3d statistical outlier removal.
-        dem_max_gap_m: a DEM cell is reconstructed when a point lies within this distance
-            (the cloud is interpolated linearly between points).
+        dem_sigma_m: Gaussian scale (m) of the normalised convolution that grids the cloud.
+        dem_min_support: a DEM cell is reconstructed when about this many points lie within
+            ``dem_sigma_m`` of it.
         site_min_points: a site's plane fit needs at least this many points in the footprint.
     """
 
@@ -107,7 +108,8 @@ class PosadaConfig:
     max_reproj_px: float = 1.5
     sor_neighbours: int = 16
     sor_std_ratio: float = 2.5
-    dem_max_gap_m: float = 2.0
+    dem_sigma_m: float = 1.0
+    dem_min_support: float = 3.0
     site_min_points: int = 6
 
     def __post_init__(self) -> None:
@@ -160,7 +162,8 @@ class PosadaConfig:
             "sor_neighbours",
             ">= 2 (and sor_std_ratio > 0)",
         )
-        need(self.dem_max_gap_m > 0, "dem_max_gap_m", "> 0")
+        need(0 < self.dem_sigma_m <= 50, "dem_sigma_m", "in (0, 50]")
+        need(self.dem_min_support > 0, "dem_min_support", "> 0")
         need(self.site_min_points >= 3, "site_min_points", ">= 3")
 
     @property

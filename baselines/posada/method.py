@@ -63,7 +63,10 @@ def run_terrain3d(scene: SceneInput, cfg: PosadaConfig) -> Terrain3D:
     t = time.perf_counter()
     cloud = sfm.reconstruct(scene.frames, cfg)
     t1 = time.perf_counter()
-    dem = terrain3d.grid_dem(cloud.points, scene.transform, scene.shape, scene.gsd_m, cfg.dem_max_gap_m)
+    weights = np.sin(np.radians(cloud.angle_deg)) ** 2  # depth error ~ 1 / sin(angle)
+    dem = terrain3d.grid_dem(
+        cloud.points, scene.transform, scene.shape, scene.gsd_m, cfg.dem_sigma_m, cfg.dem_min_support, weights
+    )
     slope, rough, score = terrain3d.hazard_score(dem, scene.gsd_m, lander)
     times = {**cloud.times_s, "dem": time.perf_counter() - t1, "sfm_total": t1 - t}
     return Terrain3D(

@@ -6,10 +6,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import LinearNDInterpolator
-from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
 from hdabench.landers import LanderProfile
@@ -45,33 +44,58 @@ def grid_dem(
     transform: tuple[float, ...],
     shape: tuple[int, int],
     gsd_m: float,
-    max_gap_m: float,
+    sigma_m: float,
+    min_support: float,
+    weights: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float32]:
-    """The cloud as an elevation map on the scene grid: linear interpolation over the
-    Delaunay triangulation of the points (scipy), NaN where no point lies within
-    ``max_gap_m`` or outside the cloud's hull."""
+    """The cloud as an elevation map on the scene grid by first-order normalised convolution
+    (Knutsson & Westin 1993): at every cell, the Gaussian-weighted (``sigma_m``) least-squares
+    plane through the nearby points, evaluated at the cell centre. A noisy point cloud is
+    averaged rather than interpolated, and the local plane keeps slopes unbiased where the
+    points lie unevenly. ``weights`` (one per point, e.g. from its triangulation angle)
+    multiply the kernel. NaN where fewer than ``min_support`` points lie within about
+    ``sigma_m`` (the kernel mass in units of its peak) or the local fit is degenerate."""
     out = np.full(shape, np.nan, np.float32)
     if len(points) < 3:
         return out
     r, c = map_to_grid(points[:, 0], points[:, 1], transform)
-    inside = (r > -1) & (r < shape[0]) & (c > -1) & (c < shape[1])
-    margin = max_gap_m / gsd_m + 1
-    near = (r > -margin) & (r < shape[0] + margin) & (c > -margin) & (c < shape[1] + margin)
+    ri, ci = np.rint(r).astype(np.int64), np.rint(c).astype(np.int64)
+    inside = (ri >= 0) & (ri < shape[0]) & (ci >= 0) & (ci < shape[1])
     if inside.sum() < 3:
         return out
-    seen = np.zeros(shape, bool)
-    seen[
-        np.clip(np.rint(r[inside]), 0, shape[0] - 1).astype(int),
-        np.clip(np.rint(c[inside]), 0, shape[1] - 1).astype(int),
-    ] = True
-    dist_m = distance_transform_edt(~seen) * gsd_m
-    want = dist_m <= max_gap_m
-    try:
-        interp = LinearNDInterpolator(np.c_[r[near], c[near]], points[near, 2])
-    except Exception:  # degenerate (collinear) cloud: nothing to interpolate
-        return out
-    rr, cc = np.nonzero(want)
-    out[rr, cc] = interp(rr, cc).astype(np.float32)
+    w = np.ones(len(points)) if weights is None else np.asarray(weights, np.float64)
+    ri, ci, r, c, z, w = ri[inside], ci[inside], r[inside], c[inside], points[inside, 2], w[inside]
+    z0 = float(np.median(z))
+    dr, dc, dz = r - ri, c - ci, z - z0  # point offsets from their cell centre (px) and a datum (m)
+    flat = ri * shape[1] + ci
+    size = shape[0] * shape[1]
+    sig_px = sigma_m / gsd_m
+
+    def blur(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        img = np.bincount(flat, weights=values, minlength=size).reshape(shape)
+        return cv2.GaussianBlur(img, (0, 0), sig_px, borderType=cv2.BORDER_CONSTANT)
+
+    # cell (R, C) sees a point at (ri + dr, ci + dc) at local offsets u = ri + dr - R, v = ...;
+    # with the kernel g(ri - R, ci - C): sum g w u = blur(w (ri+dr)) - R blur(w), and so on
+    R, C = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float64)
+    pr, pc = ri + dr, ci + dc
+    m0 = blur(w)
+    count = blur(np.ones_like(w)) * (2 * np.pi * sig_px**2)  # points within ~sigma
+    mr, mc = blur(w * pr) - R * m0, blur(w * pc) - C * m0
+    mrr = blur(w * pr * pr) - 2 * R * blur(w * pr) + R * R * m0
+    mcc = blur(w * pc * pc) - 2 * C * blur(w * pc) + C * C * m0
+    mrc = blur(w * pr * pc) - R * blur(w * pc) - C * blur(w * pr) + R * C * m0
+    mz = blur(w * dz)
+    mrz, mcz = blur(w * pr * dz) - R * mz, blur(w * pc * dz) - C * mz
+    A = np.stack([np.stack([m0, mr, mc], -1), np.stack([mr, mrr, mrc], -1), np.stack([mc, mrc, mcc], -1)], -2)
+    b = np.stack([mz, mrz, mcz], -1)
+    ok = (count >= min_support) & (m0 > 0)
+    det = np.linalg.det(A[ok])
+    scale = m0[ok] ** 3 * sig_px**4
+    good = np.abs(det) > 1e-6 * scale
+    idx = np.flatnonzero(ok.ravel())[good]
+    sol = np.linalg.solve(A[ok][good], b[ok][good][..., None])[..., 0]
+    out.ravel()[idx] = (sol[:, 0] + z0).astype(np.float32)
     return out
 
 
