@@ -254,7 +254,11 @@ def main() -> int:
 
     lander = get_lander("alhat")
     dem = rocky_terrain(
-        shape=(args.size, args.size), res=GSD, k=0.15, dmax=1.5, dmin=0.15,
+        shape=(args.size, args.size),
+        res=GSD,
+        k=0.15,
+        dmax=1.5,
+        dmin=0.15,
         rng=np.random.RandomState(args.seed),
     ).astype(np.float32)
     kw = dict(rmpp=GSD, negative_rghns_unsafe=False, lander_type="square", dl=3.0, dp=0.3,

@@ -179,6 +179,14 @@ def _build_parser() -> argparse.ArgumentParser:
         help="split the scenes by these fractions (e.g. 0.5,0.25,0.25); default: all in test",
     )  # fmt: skip
     ig.add_argument("--split-seed", type=int, default=0, help="seed of the split permutation")
+    ig.add_argument(
+        "--frames", metavar="DIR",
+        help="descent frames (8/16-bit single-band PNG or TIFF, named as in images.txt): sequence track",
+    )  # fmt: skip
+    ig.add_argument(
+        "--poses", metavar="DIR",
+        help="COLMAP text model of the frames (cameras.txt, images.txt; poses in the DEM CRS; flight order)",
+    )  # fmt: skip
     ig.add_argument("--out", required=True, help="suite folder")
 
     fe = sub.add_parser("fetch", parents=[quiet], help="download the products a recipe lists (resumable)")
@@ -325,6 +333,8 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         name=args.name,
         splits=_parse_splits(args.splits),
         split_seed=args.split_seed,
+        frames_dir=args.frames,
+        poses_dir=args.poses,
     )
     return 0
 

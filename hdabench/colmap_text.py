@@ -30,6 +30,7 @@ class ImagePose:
     t: NDArray[np.float64]
     camera_id: int
     name: str
+    line: int = 0  # where in images.txt (1-based), for error messages
 
 
 def rotation_to_quaternion(R: NDArray[np.floating]) -> NDArray[np.float64]:
@@ -148,7 +149,7 @@ def read_images(path: str | Path) -> list[ImagePose]:
         if abs(norm - 1.0) > 1e-3:
             raise InputError(f"{where}: quaternion norm {norm:.6g} is not 1: not a rotation")
         R = check_rotation(quaternion_to_rotation(q / norm), where)
-        out.append(ImagePose(iid, R, t, cid, name))
+        out.append(ImagePose(iid, R, t, cid, name, n))
         k += 2  # the POINTS2D line follows each image line
     if not out:
         raise InputError(f"{p}: no images")

@@ -32,6 +32,7 @@ import numpy as np
 import rasterio
 from hdabench.loaders.dem import open_dem
 from hdabench.loaders.product import ProductInfo, lat_lon
+from hdabench.loaders.sequence import Sequence, frames_seeing, read_sequence
 from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
@@ -100,6 +101,7 @@ class IngestOptions:
     terrain: TerrainClass | None
     seed: int
     bbox: tuple[float, float, float, float] | None
+    sequence: Sequence | None = None
 
     def key(
         self, sources: dict[str, str], n_product: int, sun: tuple[float, float], image_sha: str | None
@@ -113,6 +115,7 @@ class IngestOptions:
             "augment": self.terrain.name if self.terrain else None, "n_product": n_product, "sun": sun,
             "image": image_sha, "max_nodata": self.max_nodata,
             "bbox": list(self.bbox) if self.bbox else None,
+            **({"sequence": self.sequence.key()} if self.sequence is not None else {}),
         }, sort_keys=True).encode()).hexdigest()  # fmt: skip
 
 
@@ -136,15 +139,24 @@ def ingest(
     name: str | None = None,
     splits: tuple[float, float, float] | None = None,
     split_seed: int = 0,
+    frames_dir: str | Path | None = None,
+    poses_dir: str | Path | None = None,
 ) -> IngestReport:
     """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring);
     ``bbox`` (west, south, east, north; deg) limits it to part of each product. ``name``
     names the suite (default ``ingest-<first product>``). ``splits`` (train, val, test
     fractions summing to 1) assigns scenes to splits by a permutation seeded with
-    ``split_seed``; without it every scene is in the test split."""
-    if splits is not None and (
-        len(splits) != 3 or min(splits) < 0 or abs(sum(splits) - 1.0) > 1e-6
-    ):
+    ``split_seed``; without it every scene is in the test split. ``frames_dir`` and
+    ``poses_dir`` attach a descent sequence (:mod:`hdabench.loaders.sequence`) to every tile
+    that at least two of its frames see (tiles no frame pair sees are left out)."""
+    if (frames_dir is None) != (poses_dir is None):
+        raise InputError("--frames and --poses go together: the frames and the COLMAP model of their poses")
+    if frames_dir is not None and len(products) != 1:
+        raise InputError(f"--frames: a descent sequence belongs to one DEM product, got {len(products)}")
+    sequence = (
+        read_sequence(frames_dir, poses_dir) if frames_dir is not None and poses_dir is not None else None
+    )
+    if splits is not None and (len(splits) != 3 or min(splits) < 0 or abs(sum(splits) - 1.0) > 1e-6):
         raise InputError(f"--splits needs three fractions train,val,test that sum to 1, got {splits}")
     if name is not None and not _NAME.match(name):
         raise InputError(f"--name {name!r}: use 1-64 of [A-Za-z0-9._-], starting alphanumeric")
@@ -159,7 +171,7 @@ def ingest(
     opts = IngestOptions(
         str(image) if image else None, gsd_m, tile, overlap, get_lander(lander), definition,
         sun_elevation_deg, sun_azimuth_deg, max_nodata, target_gsd_m,
-        terrain_class(augment) if augment else None, seed, bbox,
+        terrain_class(augment) if augment else None, seed, bbox, sequence,
     )  # fmt: skip
     # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
     # memory grows with the product. A few tiles' worth is all windowed reads need.
@@ -236,6 +248,11 @@ def _write_suite(
         skipped += n_skipped
         resumed += n_resumed
         features += n_feat
+    if not entries and opts.sequence is not None:
+        raise InputError(
+            f"no tile of {', '.join(products)} is seen by two frames of the sequence: are the poses in "
+            "the DEM's CRS (x east and y north in its metres, z its heights; x_cam = R X + t)?"
+        )
     if not entries:
         raise InputError(f"no tile with at most {opts.max_nodata:.0%} no-data in {', '.join(products)}")
     ids = [str(e["id"]) for e in entries]
@@ -267,7 +284,9 @@ def _write_suite(
         "split_seed": naming.split_seed if naming.splits is not None else None,
         "sha256": digest,
         "skipped_nodata_tiles": skipped,
-    }
+        **({"frames": len(opts.sequence.frames), "frame_px": list(opts.sequence.frames[0].image.shape)}
+           if opts.sequence is not None else {}),
+    }  # fmt: skip
     write_text_atomic(folder / "suite.json", json.dumps(meta, indent=1))
     stale = sorted({p.name for p in scenes_dir.iterdir() if p.is_dir()} - set(ids))
     log(
@@ -286,7 +305,7 @@ def _product_scenes(
     no-data tiles skipped, of scenes an earlier run had already made, and of the craters
     and rocks ``--augment`` added to them."""
     entries: list[dict[str, Any]] = []
-    skipped = resumed = features = 0
+    skipped = resumed = features = unseen = 0
     with open_dem(plan.product, opts.gsd_m, kind=None) as source:
         src, info, phys = source.src, source.info, source.phys
         image_info = ortho.info if ortho is not None else None
@@ -311,6 +330,11 @@ def _product_scenes(
             if float(np.mean(~np.isfinite(dem))) > opts.max_nodata:
                 skipped += 1
                 continue
+            if opts.sequence is not None:
+                cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
+                if frames_seeing(opts.sequence, cx, cy, float(np.nanmedian(dem))) < 2:
+                    unseen += 1
+                    continue
             params = {
                 "ingest_key": key, "source_sha256": hashes, "window": [_px(v) for v in spec.window],
                 "tiling": plan.mode, "source_gsd_m": plan.source_gsd, "image": opts.image,
@@ -324,6 +348,8 @@ def _product_scenes(
             features += len(scene.craters) + len(scene.rocks)
             del scene, dem
             release_freed_memory()
+    if unseen:
+        log(f"{plan.product}: {unseen} tiles left out: fewer than two frames of the sequence see them")
     return entries, skipped, resumed, features
 
 
@@ -358,6 +384,7 @@ def _tile_scene(
         input=SceneInput(
             id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
             transform=tuple(spec.transform)[:6], sun=Sun(90.0 - elev, az), image=img, lander=opts.lander.name,
+            frames=opts.sequence.frames if opts.sequence is not None else (),
         ),
         truth=TruthLayers(dem, t.slope_deg, t.roughness_m, shadow, t.valid, t.safe, opts.lander.name,
                           DEFINITION_VERSIONS[opts.definition]),

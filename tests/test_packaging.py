@@ -59,8 +59,13 @@ def test_wheel_has_every_module_and_data_file(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
     missing = sorted(_expected() - names)
     assert not missing, f"missing from the wheel: {missing}"
-    for must in ("hdabench/synth/terrain.py", "hdabench/render/photometry.py", "hdabench/data/landers.toml",
-                 "hdabench/data/recipes/isis3-testdata.toml", "hdabench/baselines/posada/stages.py"):
+    for must in (
+        "hdabench/synth/terrain.py",
+        "hdabench/render/photometry.py",
+        "hdabench/data/landers.toml",
+        "hdabench/data/recipes/isis3-testdata.toml",
+        "hdabench/baselines/posada/stages.py",
+    ):
         assert must in names
 
 

@@ -7,13 +7,12 @@ import math
 
 import numpy as np
 import pytest
+from hdabench.baselines.posada import Posada, PosadaConfig, sfm, terrain3d
+from hdabench.metrics import recon_v1
 from scipy.ndimage import gaussian_filter
 
-from hdabench.baselines.posada import Posada, PosadaConfig
-from hdabench.baselines.posada import sfm, terrain3d
 from hdabench.errors import InputError
 from hdabench.method import Detection, MethodOutputError, validate_detection
-from hdabench.metrics import recon_v1
 from hdabench.render.camera import PinholeCamera
 from hdabench.render.perspective import HeightGrid, TerrainScene, render_radiance
 from hdabench.render.trajectory import GlideApproach, glide_poses
@@ -38,7 +37,9 @@ def test_alignment_fixes_roll_about_a_straight_trajectory() -> None:
     rng = np.random.default_rng(1)
     from hdabench.render.camera import look_at
 
-    nav = [look_at(np.array([3.0 * k, 2.0 * k, 300.0 - 10 * k]), np.array([60.0, 40.0, 0.0])) for k in range(6)]
+    nav = [
+        look_at(np.array([3.0 * k, 2.0 * k, 300.0 - 10 * k]), np.array([60.0, 40.0, 0.0])) for k in range(6)
+    ]
     R_nav = np.array([R for R, _ in nav])
     C_nav = np.array([-R.T @ t for R, t in nav])
     axis = rng.normal(size=3)
@@ -55,16 +56,16 @@ def test_alignment_fixes_roll_about_a_straight_trajectory() -> None:
     np.testing.assert_allclose(T2, T, atol=1e-6)
 
 
-def _surface_sequence(kind: str, n_frames: int = 8, px: int = 320) -> tuple[tuple[DescentFrame, ...], HeightGrid]:
+def _surface_sequence(
+    kind: str, n_frames: int = 8, px: int = 320
+) -> tuple[tuple[DescentFrame, ...], HeightGrid]:
     """Frames of a textured analytic surface seen along a small glide (true poses)."""
     gsd, n = 0.2, 351
     half = gsd * (n - 1) / 2
     x = np.linspace(-half, half, n)
     X, Y = np.meshgrid(x, -x)
-    if kind == "plane":
-        z = math.tan(math.radians(8.0)) * X
-    else:  # spherical cap of radius 100 m
-        z = np.sqrt(100.0**2 - X**2 - Y**2) - 100.0
+    plane = math.tan(math.radians(8.0)) * X
+    z = plane if kind == "plane" else np.sqrt(100.0**2 - X**2 - Y**2) - 100.0  # or a cap of radius 100 m
     rng = np.random.default_rng(5)
     albedo = 0.12 * (1 + 0.6 * gaussian_filter(rng.normal(size=(n, n)), 2.0) / 0.14)
     grid = HeightGrid(z, np.clip(albedo, 0.02, None), -half, half, gsd)

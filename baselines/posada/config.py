@@ -68,6 +68,14 @@ class PosadaConfig:
         dem_min_support: a DEM cell is reconstructed when about this many points lie within
             ``dem_sigma_m`` of it.
         site_min_points: a site's plane fit needs at least this many points in the footprint.
+        dense: run the plane sweep (:mod:`.dense`) for the DEM; else grid the sparse cloud.
+        dense_cell_m, dense_range_m, dense_step_m: sweep cell size, search half-range about
+            the sparse prior, and height step (m).
+        dense_frames: frames used by the sweep (evenly spread, the last is the reference).
+        dense_window_cells: ZNCC window (cells, odd).
+        dense_min_var, dense_min_zncc, dense_min_views: a cell is kept when both windows
+            have this much variance ([0, 1] intensity units), the mean ZNCC reaches this,
+            and this many frames (reference included) see it.
     """
 
     clahe_clip_limit: float = 2.0
@@ -111,6 +119,15 @@ class PosadaConfig:
     dem_sigma_m: float = 1.0
     dem_min_support: float = 3.0
     site_min_points: int = 6
+    dense: bool = True
+    dense_cell_m: float = 0.2
+    dense_range_m: float = 1.5
+    dense_step_m: float = 0.1
+    dense_frames: int = 6
+    dense_window_cells: int = 7
+    dense_min_var: float = 1e-5
+    dense_min_zncc: float = 0.5
+    dense_min_views: int = 3
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -165,6 +182,12 @@ class PosadaConfig:
         need(0 < self.dem_sigma_m <= 50, "dem_sigma_m", "in (0, 50]")
         need(self.dem_min_support > 0, "dem_min_support", "> 0")
         need(self.site_min_points >= 3, "site_min_points", ">= 3")
+        need(0 < self.dense_cell_m <= 5 and 0 < self.dense_step_m <= self.dense_range_m <= 50, "dense_step_m",
+             "in (0, dense_range_m], with dense_range_m <= 50 and dense_cell_m in (0, 5]")  # fmt: skip
+        need(2 <= self.dense_frames <= 100 and 2 <= self.dense_min_views <= self.dense_frames, "dense_frames",
+             "in 2..100 and >= dense_min_views >= 2")  # fmt: skip
+        need(3 <= self.dense_window_cells <= 51, "dense_window_cells", "in 3..51")
+        need(-1 <= self.dense_min_zncc <= 1 and self.dense_min_var >= 0, "dense_min_zncc", "in [-1, 1]")
 
     @property
     def gaps(self) -> tuple[int, ...]:

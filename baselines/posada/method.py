@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from hdabench.baselines.posada import sfm, stages, terrain3d
+from hdabench.baselines.posada import dense, sfm, stages, terrain3d
 from hdabench.baselines.posada.config import PosadaConfig
 from numpy.typing import NDArray
 
@@ -57,21 +57,39 @@ class Terrain3D:
     times_s: dict[str, float] = field(default_factory=dict)
 
 
+PRIOR_SIGMA_M = 4.0  # the plane sweep searches about the sparse cloud smoothed at this scale
+
+
 def run_terrain3d(scene: SceneInput, cfg: PosadaConfig) -> Terrain3D:
     """The 3D branch on a scene's descent frames (:mod:`.sfm`, :mod:`.terrain3d`)."""
     lander = get_lander(scene.lander)
     t = time.perf_counter()
     cloud = sfm.reconstruct(scene.frames, cfg)
     t1 = time.perf_counter()
-    weights = np.sin(np.radians(cloud.angle_deg)) ** 2  # depth error ~ 1 / sin(angle)
-    dem = terrain3d.grid_dem(
-        cloud.points, scene.transform, scene.shape, scene.gsd_m, cfg.dem_sigma_m, cfg.dem_min_support, weights
-    )
+    site_points = cloud.points
+    prior = terrain3d.prior_surface(cloud.points, scene.transform, scene.shape, scene.gsd_m, PRIOR_SIGMA_M)
+    if cfg.dense and prior is not None and cloud.poses_refined:
+        dem, _ = dense.plane_sweep(
+            scene.frames, cloud.poses_refined, prior, scene.transform, scene.gsd_m, cfg
+        )
+        site_points = terrain3d.dem_points(
+            dem, scene.transform, max(1, round(cfg.dense_cell_m / scene.gsd_m))
+        )
+    else:
+        weights = np.sin(np.radians(cloud.angle_deg)) ** 2  # depth error ~ 1 / sin(angle)
+        dem = terrain3d.grid_dem(
+            cloud.points,
+            scene.transform,
+            scene.shape,
+            scene.gsd_m,
+            cfg.dem_sigma_m,
+            cfg.dem_min_support,
+            weights,
+        )
     slope, rough, score = terrain3d.hazard_score(dem, scene.gsd_m, lander)
     times = {**cloud.times_s, "dem": time.perf_counter() - t1, "sfm_total": t1 - t}
-    return Terrain3D(
-        cloud, dem, slope, rough, score, terrain3d.SitePlanes(cloud.points, scene.transform), times
-    )
+    planes = terrain3d.SitePlanes(site_points, scene.transform)
+    return Terrain3D(cloud, dem, slope, rough, score, planes, times)
 
 
 def resolve_branches(cfg: PosadaConfig, has_frames: bool) -> str:

@@ -44,7 +44,7 @@ class Cloud:
     ``points`` (N x 3, m, scene map frame); ``reproj_px`` each point's mean reprojection
     error after adjustment; ``n_views`` its track length; ``angle_deg`` the widest angle
     between its rays; ``centres_nav`` and ``centres_refined`` the camera centres (F x 3, m)
-    before and after adjustment.
+    before and after adjustment; ``poses_refined`` the adjusted (R, t) per frame.
     """
 
     points: NDArray[np.float64]
@@ -53,6 +53,7 @@ class Cloud:
     angle_deg: NDArray[np.float64]
     centres_nav: NDArray[np.float64]
     centres_refined: NDArray[np.float64]
+    poses_refined: list[Pose] = field(default_factory=list)
     n_features: int = 0
     n_tracks: int = 0
     times_s: dict[str, float] = field(default_factory=dict)
@@ -384,7 +385,7 @@ def reconstruct(frames: tuple[DescentFrame, ...], cfg: PosadaConfig) -> Cloud:
     tick("triangulate")
     if len(trks) < 8:
         return empty
-    pts, err, nav_c, ref_c, _ = bundle_adjust(frames, trks, pts, cfg)
+    pts, err, nav_c, ref_c, poses = bundle_adjust(frames, trks, pts, cfg)
     tick("bundle_adjust")
     n_views = np.array([fr.size for fr, _ in trks], np.int64)
     angle = triangulation_angle_deg(pts, ref_c, trks)
@@ -398,4 +399,4 @@ def reconstruct(frames: tuple[DescentFrame, ...], cfg: PosadaConfig) -> Cloud:
         idx = np.asarray(kept, np.int64)
         pts, err, n_views, angle = pts[idx], err[idx], n_views[idx], angle[idx]
     tick("outliers")
-    return Cloud(pts, err, n_views, angle, nav_c, ref_c, empty.n_features, empty.n_tracks, times)
+    return Cloud(pts, err, n_views, angle, nav_c, ref_c, poses, empty.n_features, empty.n_tracks, times)

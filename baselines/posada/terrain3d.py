@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
 from hdabench.landers import LanderProfile
@@ -73,7 +74,7 @@ def grid_dem(
 
     def blur(values: NDArray[np.float64]) -> NDArray[np.float64]:
         img = np.bincount(flat, weights=values, minlength=size).reshape(shape)
-        return cv2.GaussianBlur(img, (0, 0), sig_px, borderType=cv2.BORDER_CONSTANT)
+        return np.asarray(cv2.GaussianBlur(img, (0, 0), sig_px, borderType=cv2.BORDER_CONSTANT), np.float64)
 
     # cell (R, C) sees a point at (ri + dr, ci + dc) at local offsets u = ri + dr - R, v = ...;
     # with the kernel g(ri - R, ci - C): sum g w u = blur(w (ri+dr)) - R blur(w), and so on
@@ -97,6 +98,37 @@ def grid_dem(
     sol = np.linalg.solve(A[ok][good], b[ok][good][..., None])[..., 0]
     out.ravel()[idx] = (sol[:, 0] + z0).astype(np.float32)
     return out
+
+
+def prior_surface(
+    points: NDArray[np.float64],
+    transform: tuple[float, ...],
+    shape: tuple[int, int],
+    gsd_m: float,
+    sigma_m: float,
+) -> NDArray[np.float32] | None:
+    """A smooth surface through the cloud with no holes (the plane sweep's search centre):
+    the cloud gridded at a wide ``sigma_m`` on a grid of ``sigma_m / 4`` cells, holes filled
+    from the nearest gridded cell, resampled to the scene grid; None when the cloud holds no
+    point over the grid."""
+    f = max(1, int(sigma_m / 4 / gsd_m))
+    a, b, c, d, e, g = transform
+    coarse_t = (a * f, b * f, c, d * f, e * f, g)
+    coarse_shape = (math.ceil(shape[0] / f), math.ceil(shape[1] / f))
+    dem = grid_dem(points, coarse_t, coarse_shape, gsd_m * f, sigma_m, 1.0)
+    holes = ~np.isfinite(dem)
+    if holes.all():
+        return None
+    if holes.any():
+        _, (ri, ci) = distance_transform_edt(holes, return_indices=True)
+        dem = dem[ri, ci]
+    # coarse cell (R, C) is centred on fine pixel (f R + (f - 1) / 2, ...)
+    rr = ((np.arange(shape[0]) - (f - 1) / 2.0) / f).astype(np.float32)
+    cc = ((np.arange(shape[1]) - (f - 1) / 2.0) / f).astype(np.float32)
+    mr, mc = np.meshgrid(rr, cc, indexing="ij")
+    return np.asarray(
+        cv2.remap(dem.astype(np.float32), mc, mr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    )
 
 
 @dataclass(frozen=True)
@@ -127,6 +159,14 @@ def plane_fit(points: NDArray[np.float64]) -> PlaneFit:
     beta = 180.0 - beta if beta > 90.0 else beta
     rough = float(np.max(np.abs(g @ p - 1.0)) / norm)
     return PlaneFit(beta, rough, n)
+
+
+def dem_points(dem: NDArray[np.float32], transform: tuple[float, ...], step: int) -> NDArray[np.float64]:
+    """The reconstructed cells of a DEM, every ``step``-th row and column, as map points (N x 3)."""
+    r, c = np.nonzero(np.isfinite(dem[::step, ::step]))
+    r, c = r * step, c * step
+    x, y = grid_to_map(r.astype(np.float64), c.astype(np.float64), transform)
+    return np.c_[x, y, dem[r, c].astype(np.float64)]
 
 
 class SitePlanes:

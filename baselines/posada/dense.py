@@ -1,0 +1,149 @@
+"""Dense terrain from the descent frames: a multi-view plane sweep in object space.
+
+The sparse cloud of :mod:`.sfm` holds a few thousand points over a landing area of 10^4 m^2,
+too few for a DEM at the lander's scale. With the frames' poses refined by the bundle
+adjustment, the height of every ground cell can be searched directly: for each candidate
+height around a prior surface, every selected frame is resampled onto the ground grid at
+that height (an orthoimage, cv2.remap), and the candidate is scored by the zero-mean
+normalised cross-correlation (ZNCC) of the frames' orthoimages with the reference frame's
+over a small window. The best height per cell, refined by a parabola through the costs
+around it, is the DEM (Collins 1996, the space-sweep approach; Gallup et al. 2007 for
+sweeping planes at heights rather than depths). Cells whose best correlation is weak
+(shadow, no texture) or that too few frames see are left NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import cv2
+import numpy as np
+from hdabench.baselines.posada.config import PosadaConfig
+from hdabench.baselines.posada.terrain3d import grid_to_map
+from numpy.typing import NDArray
+
+from hdabench.scene import DescentFrame
+
+Pose = tuple[NDArray[np.float64], NDArray[np.float64]]
+
+
+def _norm_frame(image: NDArray[np.float32], blur_px: float) -> NDArray[np.float32]:
+    """A frame as float32 in [0, 1] (0.5 / 99.5 percentiles), low-passed by ``blur_px`` (sigma)
+    so that resampling it at a coarser ground spacing does not alias."""
+    step = max(1, int(math.sqrt(image.size / 250_000)))
+    lo, hi = np.percentile(image[::step, ::step], [0.5, 99.5])
+    x = np.clip((image - lo) / max(float(hi - lo), 1e-12), 0.0, 1.0).astype(np.float32)
+    if blur_px > 0.3:
+        x = cv2.GaussianBlur(x, (0, 0), blur_px)
+    return x
+
+
+def _box(a: NDArray[np.float32], k: int) -> NDArray[np.float32]:
+    return np.asarray(
+        cv2.boxFilter(a, cv2.CV_32F, (k, k), normalize=True, borderType=cv2.BORDER_REFLECT), np.float32
+    )
+
+
+def plane_sweep(
+    frames: tuple[DescentFrame, ...],
+    poses: list[Pose],
+    prior_m: NDArray[np.float32],
+    transform: tuple[float, ...],
+    gsd_m: float,
+    cfg: PosadaConfig,
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """DEM (m, NaN = not reconstructed) and best ZNCC on the scene grid.
+
+    ``prior_m``: a rough surface on the scene grid (no NaN), the centre of the search;
+    heights from ``prior - dense_range_m`` to ``prior + dense_range_m`` in steps of
+    ``dense_step_m`` are tried at cells of ``dense_cell_m``.
+    """
+    shape = prior_m.shape
+    f = max(1, round(cfg.dense_cell_m / gsd_m))
+    ch, cw = math.ceil(shape[0] / f), math.ceil(shape[1] / f)
+    rows = (np.arange(ch) * f + (f - 1) / 2.0).astype(np.float64)
+    cols = (np.arange(cw) * f + (f - 1) / 2.0).astype(np.float64)
+    R, C = np.meshgrid(rows, cols, indexing="ij")
+    X, Y = grid_to_map(R, C, transform)
+    prior = cv2.resize(prior_m.astype(np.float32), (cw, ch), interpolation=cv2.INTER_AREA).astype(np.float64)
+
+    n = len(frames)
+    k = min(n, cfg.dense_frames)
+    pick = sorted({round(i * (n - 1) / (k - 1)) for i in range(k)}) if k > 1 else [n - 1]
+    ref = pick[-1]  # the last, closest frame: the finest view of the landing area
+    cell_m = f * gsd_m
+    imgs = {}
+    for i in pick:
+        Rm, t = poses[i]
+        depth = float(
+            np.median((Rm @ np.stack([X.ravel()[::97], Y.ravel()[::97], prior.ravel()[::97]]))[2] + t[2])
+        )
+        gsd_frame = depth / frames[i].K[0, 0]
+        imgs[i] = _norm_frame(frames[i].image, 0.5 * cell_m / gsd_frame if gsd_frame < cell_m else 0.0)
+
+    offsets = np.arange(-cfg.dense_range_m, cfg.dense_range_m + 1e-9, cfg.dense_step_m)
+    win = cfg.dense_window_cells | 1
+    costs = np.empty((len(offsets), ch, cw), np.float32)
+    seen = np.zeros((len(offsets), ch, cw), np.uint8)
+
+    def ortho(i: int, Z: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+        Rm, t = poses[i]
+        K = frames[i].K
+        pc = np.einsum("ij,jrc->irc", Rm, np.stack([X, Y, Z])) + t[:, None, None]
+        u = (K[0, 0] * pc[0] / pc[2] + K[0, 2] - 0.5).astype(np.float32)  # COLMAP to OpenCV pixels
+        v = (K[1, 1] * pc[1] / pc[2] + K[1, 2] - 0.5).astype(np.float32)
+        h, w = imgs[i].shape
+        inside = (pc[2] > 0) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+        out = np.asarray(
+            cv2.remap(imgs[i], u, v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), np.float32
+        )
+        return out, inside
+
+    for li, off in enumerate(offsets):
+        Z = prior + off
+        a, a_in = ortho(ref, Z)
+        ma = _box(a, win)
+        va = _box(a * a, win) - ma * ma
+        total = np.zeros((ch, cw), np.float32)
+        count = np.zeros((ch, cw), np.float32)
+        for i in pick[:-1]:
+            b, b_in = ortho(i, Z)
+            mb = _box(b, win)
+            vb = _box(b * b, win) - mb * mb
+            cov = _box(a * b, win) - ma * mb
+            zncc = cov / np.sqrt(np.maximum(va * vb, 1e-12))
+            ok = b_in & a_in & (vb > cfg.dense_min_var) & (va > cfg.dense_min_var)
+            total += np.where(ok, 1.0 - zncc, 0.0)
+            count += ok
+        costs[li] = np.where(count > 0, total / np.maximum(count, 1), 2.0)
+        seen[li] = np.minimum(count, 255).astype(np.uint8)
+
+    best = np.argmin(costs, axis=0)
+    r_i, c_i = np.indices(best.shape)
+    c0 = costs[best, r_i, c_i]
+    lo = costs[np.maximum(best - 1, 0), r_i, c_i]
+    hi = costs[np.minimum(best + 1, len(offsets) - 1), r_i, c_i]
+    denom = lo - 2 * c0 + hi
+    interior = (best > 0) & (best < len(offsets) - 1) & (denom > 1e-6)
+    frac = np.where(interior, 0.5 * (lo - hi) / np.where(interior, denom, 1.0), 0.0)
+    z = prior + offsets[best] + np.clip(frac, -0.5, 0.5) * cfg.dense_step_m
+    zncc_best = 1.0 - c0
+    good = interior & (zncc_best >= cfg.dense_min_zncc) & (seen[best, r_i, c_i] >= cfg.dense_min_views - 1)
+    z = np.where(good, z, np.nan).astype(np.float32)
+    # back to the scene grid: cell values at cell centres, bilinear between them
+    dem = _upsample(z, f, shape)
+    score = _upsample(np.where(good, zncc_best, np.nan).astype(np.float32), f, shape)
+    return dem, score
+
+
+def _upsample(a: NDArray[np.float32], f: int, shape: tuple[int, ...]) -> NDArray[np.float32]:
+    """Cell grid (centres at f r + (f - 1) / 2) to the scene grid, bilinear; NaN spreads to
+    the cells it touches."""
+    if f == 1:
+        return a[: shape[0], : shape[1]]
+    rr = (np.arange(shape[0]) - (f - 1) / 2.0) / f
+    cc = (np.arange(shape[1]) - (f - 1) / 2.0) / f
+    mr, mc = np.meshgrid(rr.astype(np.float32), cc.astype(np.float32), indexing="ij")
+    out: Any = cv2.remap(a, mc, mr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return np.asarray(out, np.float32)
