@@ -3,8 +3,9 @@
     .venv/bin/python benchmarks/bench_posada.py [--repeats 5]
 
 The frame is a synth-moon-v1-like rendered scene (fractal terrain, craters, rocks, low
-sun) upsampled to 2560 x 2560. Prints the median per-stage and total times against
-the 1.0 s goal and the thesis' 2.61 s (MATLAB, 3.1 GHz i7), and how SLICO on the
+sun) upsampled to 2560 x 2560. Prints the median per-stage and total times, the time
+through the public method API (``Posada()(scene_input)``, the figure issue 11 sets at
+<= 0.3 s), against the thesis' 2.61 s (MATLAB, 3.1 GHz i7), and how SLICO on the
 area-averaged working frame compares with full-resolution SLICO: its time and the
 pixel agreement of the labels after matching each working label to the full-
 resolution label it overlaps most.
@@ -17,16 +18,17 @@ import time
 
 import cv2
 import numpy as np
-from hdabench.baselines.posada import PosadaConfig, stages
+from hdabench.baselines.posada import Posada, PosadaConfig, stages
 from hdabench.baselines.posada.method import run_pipeline
 
 from hdabench.render.photometry import reflectance
 from hdabench.render.sensor import Sensor, expose
 from hdabench.render.shadows import cast_shadows
+from hdabench.scene import SceneInput, Sun
 from hdabench.synth.craters import CraterPopulation
 from hdabench.synth.terrain import TerrainClass, generate_terrain
 
-GOAL_S = 1.0
+GOAL_S = 0.3  # issue 11: the 2D branch through the method API, 2560 x 2560
 THESIS_S = 2.61
 
 
@@ -51,9 +53,21 @@ def main() -> None:
     for k in runs[0]:
         print(f"  {k:<14} {np.median([r[k] for r in runs]):7.3f} s")
     total = float(np.median([r["total"] for r in runs]))
+    print(f"{'stages total':<16} {total:7.3f} s")
+    si = SceneInput(
+        id="bench", body="moon", gsd_m=gsd, crs_wkt="", transform=(gsd, 0.0, 0.0, 0.0, -gsd, 0.0),
+        sun=Sun(80.0, 100.0), image=img,
+    )  # fmt: skip
+    method = Posada()
+    api = []
+    for _ in range(a.repeats):
+        t0 = time.perf_counter()
+        method(si)
+        api.append(time.perf_counter() - t0)
+    t_api = float(np.median(api))
     print(
-        f"{'total':<16} {total:7.3f} s   goal {GOAL_S:.2f} s (ratio {total / GOAL_S:.2f})   "
-        f"thesis {THESIS_S:.2f} s (speed-up {THESIS_S / total:.1f}x)"
+        f"{'method API':<16} {t_api:7.3f} s   goal {GOAL_S:.2f} s (ratio {t_api / GOAL_S:.2f})   "
+        f"thesis {THESIS_S:.2f} s (speed-up {THESIS_S / t_api:.1f}x)"
     )
     enh = stages.enhance(stages.normalise(img)[0], PosadaConfig())
     t0 = time.perf_counter()

@@ -26,8 +26,8 @@ from hdabench.scene_io import read_scene, read_scene_input
 
 GRID = {
     "dense_min_zncc": (0.3, 0.5),
-    "dense_window_cells": (5, 7, 9),
-    "dense_frames": (4, 6),
+    "dense_window_cells": (9, 13),
+    "dense_range_m": (3.0,),
 }
 
 

@@ -414,14 +414,23 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
             image, gsd = read_image(path, args.gsd)
             title, lander = path.name, args.lander
+            out = method.draw_stages(image, gsd, lander, title, args.out)
         else:
-            from hdabench.scene_io import read_scene_input
+            scene = read_scene(find_scene(args.scene))
+            si = scene.input
+            import inspect
 
-            si = read_scene_input(find_scene(args.scene))
-            image, gsd, title, lander = si.image, si.gsd_m, si.id, si.lander
-        out = method.draw_stages(image, gsd, lander, title, args.out)
+            if (
+                "scene" in inspect.signature(method.draw_stages).parameters
+            ):  # figures of the frames, truth beside
+                out = method.draw_stages(
+                    si.image, si.gsd_m, si.lander, si.id, args.out, scene=si, truth=scene.truth
+                )
+            else:
+                out = method.draw_stages(si.image, si.gsd_m, si.lander, si.id, args.out)
     if not args.quiet:
-        print(out)
+        for p in out if isinstance(out, list | tuple) else [out]:
+            print(p)
     return 0
 
 

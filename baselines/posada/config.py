@@ -58,10 +58,14 @@ class PosadaConfig:
         match_ratio: Lowe's ratio test on Hamming distances.
         ransac_px: fundamental-matrix inlier threshold (px).
         min_track: a point must be seen in at least this many frames.
+        klt_levels: Lucas-Kanade pyramid levels above the frame on ground-warped frames (the
+            first, unwarped pass uses 3: frames there move by tens of pixels).
         klt_window_px, klt_fb_px, klt_min_distance_px: Lucas-Kanade window (px), the largest
             forward-backward tracking error kept (px), and the spacing of new keypoints
             from live tracks (px).
         ba_iterations: bundle-adjustment iterations (Ceres).
+        ba_max_points: the poses are adjusted on this many of the longest tracks; every
+            track is then triangulated with the adjusted poses.
         max_reproj_px: points whose mean reprojection error after adjustment exceeds this are dropped.
         sor_neighbours, sor_std_ratio: open3d statistical outlier removal.
         dem_sigma_m: Gaussian scale (m) of the normalised convolution that grids the cloud.
@@ -71,11 +75,13 @@ class PosadaConfig:
         dense: run the plane sweep (:mod:`.dense`) for the DEM; else grid the sparse cloud.
         dense_cell_m, dense_range_m, dense_step_m: sweep cell size, search half-range about
             the sparse prior, and height step (m).
-        dense_frames: frames used by the sweep (evenly spread, the last is the reference).
+        dense_frames: frames used by the sweep (evenly spread, plus the reference: the last
+            frame that sees the whole landing area).
         dense_window_cells: ZNCC window (cells, odd).
         dense_min_var, dense_min_zncc, dense_min_views: a cell is kept when both windows
             have this much variance ([0, 1] intensity units), the mean ZNCC reaches this,
             and this many frames (reference included) see it.
+        dense_median: a 3 x 3 median over the sweep's cells (removes single-cell spikes).
     """
 
     clahe_clip_limit: float = 2.0
@@ -108,11 +114,13 @@ class PosadaConfig:
     match_ratio: float = 0.8
     ransac_px: float = 1.0
     min_track: int = 3
-    klt_window_px: int = 21
+    klt_window_px: int = 15
+    klt_levels: int = 1
     klt_fb_px: float = 0.5
     klt_min_distance_px: int = 8
     min_tri_angle_deg: float = 6.0
     ba_iterations: int = 30
+    ba_max_points: int = 4000
     max_reproj_px: float = 1.5
     sor_neighbours: int = 16
     sor_std_ratio: float = 2.5
@@ -121,13 +129,14 @@ class PosadaConfig:
     site_min_points: int = 6
     dense: bool = True
     dense_cell_m: float = 0.2
-    dense_range_m: float = 1.5
+    dense_range_m: float = 3.0
     dense_step_m: float = 0.1
     dense_frames: int = 6
-    dense_window_cells: int = 7
+    dense_window_cells: int = 9
     dense_min_var: float = 1e-5
     dense_min_zncc: float = 0.5
     dense_min_views: int = 3
+    dense_median: bool = True
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -168,12 +177,14 @@ class PosadaConfig:
         need(self.ransac_px > 0 and self.max_reproj_px > 0, "ransac_px", "> 0 (and max_reproj_px > 0)")
         need(self.min_track >= 2, "min_track", ">= 2")
         need(5 <= self.klt_window_px <= 101, "klt_window_px", "in 5..101")
+        need(0 <= self.klt_levels <= 6, "klt_levels", "in 0..6")
         need(
             self.klt_fb_px > 0 and self.klt_min_distance_px >= 1,
             "klt_fb_px",
             "> 0 (and klt_min_distance_px >= 1)",
         )
         need(0 <= self.ba_iterations <= 1000, "ba_iterations", "in 0..1000")
+        need(self.ba_max_points >= 50, "ba_max_points", ">= 50")
         need(
             self.sor_neighbours >= 2 and self.sor_std_ratio > 0,
             "sor_neighbours",

@@ -39,6 +39,30 @@ def _norm_frame(image: NDArray[np.float32], blur_px: float) -> NDArray[np.float3
     return x
 
 
+def _reference(
+    frames: tuple[DescentFrame, ...],
+    poses: list[Pose],
+    X: NDArray[np.float64],
+    Y: NDArray[np.float64],
+    Z: NDArray[np.float64],
+) -> int:
+    """The reference view: the last (closest, finest) frame that sees at least 98 % of the
+    landing area; where none does, the one that sees most of it. (The last frames of a
+    glide see only the middle of the area.)"""
+    s = (slice(None, None, 16), slice(None, None, 16))
+    pts = np.stack([X[s].ravel(), Y[s].ravel(), Z[s].ravel()])
+    seen = []
+    for f, (R, t) in zip(frames, poses, strict=True):
+        pc = R @ pts + t[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = f.K[0, 0] * pc[0] / pc[2] + f.K[0, 2]
+            v = f.K[1, 1] * pc[1] / pc[2] + f.K[1, 2]
+        h, w = f.image.shape
+        seen.append(float(np.mean((pc[2] > 0) & (u >= 0) & (u <= w) & (v >= 0) & (v <= h))))
+    full = [i for i, s_ in enumerate(seen) if s_ >= 0.98]
+    return full[-1] if full else int(np.argmax(seen))
+
+
 def _box(a: NDArray[np.float32], k: int) -> NDArray[np.float32]:
     return np.asarray(
         cv2.boxFilter(a, cv2.CV_32F, (k, k), normalize=True, borderType=cv2.BORDER_REFLECT), np.float32
@@ -69,9 +93,10 @@ def plane_sweep(
     prior = cv2.resize(prior_m.astype(np.float32), (cw, ch), interpolation=cv2.INTER_AREA).astype(np.float64)
 
     n = len(frames)
+    last, wide = n - 1, _reference(frames, poses, X, Y, prior)
     k = min(n, cfg.dense_frames)
-    pick = sorted({round(i * (n - 1) / (k - 1)) for i in range(k)}) if k > 1 else [n - 1]
-    ref = pick[-1]  # the last, closest frame: the finest view of the landing area
+    spread = [round(i * (n - 1) / (k - 1)) for i in range(k)] if k > 1 else [0]
+    pick = list(dict.fromkeys([*spread, wide, last]))
     cell_m = f * gsd_m
     imgs = {}
     for i in pick:
@@ -82,10 +107,7 @@ def plane_sweep(
         gsd_frame = depth / frames[i].K[0, 0]
         imgs[i] = _norm_frame(frames[i].image, 0.5 * cell_m / gsd_frame if gsd_frame < cell_m else 0.0)
 
-    offsets = np.arange(-cfg.dense_range_m, cfg.dense_range_m + 1e-9, cfg.dense_step_m)
     win = cfg.dense_window_cells | 1
-    costs = np.empty((len(offsets), ch, cw), np.float32)
-    seen = np.zeros((len(offsets), ch, cw), np.uint8)
 
     def ortho(i: int, Z: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
         Rm, t = poses[i]
@@ -100,39 +122,70 @@ def plane_sweep(
         )
         return out, inside
 
-    for li, off in enumerate(offsets):
-        Z = prior + off
-        a, a_in = ortho(ref, Z)
-        ma = _box(a, win)
-        va = _box(a * a, win) - ma * ma
-        total = np.zeros((ch, cw), np.float32)
-        count = np.zeros((ch, cw), np.float32)
-        for i in pick[:-1]:
-            b, b_in = ortho(i, Z)
-            mb = _box(b, win)
-            vb = _box(b * b, win) - mb * mb
-            cov = _box(a * b, win) - ma * mb
-            zncc = cov / np.sqrt(np.maximum(va * vb, 1e-12))
-            ok = b_in & a_in & (vb > cfg.dense_min_var) & (va > cfg.dense_min_var)
-            total += np.where(ok, 1.0 - zncc, 0.0)
-            count += ok
-        costs[li] = np.where(count > 0, total / np.maximum(count, 1), 2.0)
-        seen[li] = np.minimum(count, 255).astype(np.uint8)
+    def sweep(
+        centre: NDArray[np.float64], offsets: NDArray[np.float64], step: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """Heights centre + offsets per cell: best height (parabola-refined), its ZNCC, and
+        whether it is a trusted interior minimum."""
+        costs = np.empty((len(offsets), ch, cw), np.float32)
+        seen = np.zeros((len(offsets), ch, cw), np.uint8)
+        for li, off in enumerate(offsets):
+            Z = centre + off
+            views = {i: ortho(i, Z) for i in pick}
+            # the reference of a cell: the last frame (the finest view) where it sees the
+            # cell, else the last frame that sees the whole area
+            use_last = views[last][1]
+            a = np.where(use_last, views[last][0], views[wide][0])
+            a_in = use_last | views[wide][1]
+            ma = _box(a, win)
+            va = _box(a * a, win) - ma * ma
+            total = np.zeros((ch, cw), np.float32)
+            count = np.zeros((ch, cw), np.float32)
+            for i in pick:
+                b, b_in = views[i]
+                if i == last:
+                    b_in = b_in & ~use_last
+                elif i == wide:
+                    b_in = b_in & use_last
+                mb = _box(b, win)
+                vb = _box(b * b, win) - mb * mb
+                cov = _box(a * b, win) - ma * mb
+                zncc = cov / np.sqrt(np.maximum(va * vb, 1e-12))
+                ok = b_in & a_in & (vb > cfg.dense_min_var) & (va > cfg.dense_min_var)
+                total += np.where(ok, 1.0 - zncc, 0.0)
+                count += ok
+            costs[li] = np.where(count > 0, total / np.maximum(count, 1), 2.0)
+            seen[li] = np.minimum(count, 255).astype(np.uint8)
+        best = np.argmin(costs, axis=0)
+        r_i, c_i = np.indices(best.shape)
+        c0 = costs[best, r_i, c_i]
+        lo = costs[np.maximum(best - 1, 0), r_i, c_i]
+        hi = costs[np.minimum(best + 1, len(offsets) - 1), r_i, c_i]
+        denom = lo - 2 * c0 + hi
+        interior = (best > 0) & (best < len(offsets) - 1) & (denom > 1e-6)
+        frac = np.where(interior, 0.5 * (lo - hi) / np.where(interior, denom, 1.0), 0.0)
+        z = centre + offsets[best] + np.clip(frac, -0.5, 0.5) * step
+        zncc_best = (1.0 - c0).astype(np.float64)
+        good = (
+            interior & (zncc_best >= cfg.dense_min_zncc) & (seen[best, r_i, c_i] >= cfg.dense_min_views - 1)
+        )
+        return z, zncc_best, good
 
-    best = np.argmin(costs, axis=0)
-    r_i, c_i = np.indices(best.shape)
-    c0 = costs[best, r_i, c_i]
-    lo = costs[np.maximum(best - 1, 0), r_i, c_i]
-    hi = costs[np.minimum(best + 1, len(offsets) - 1), r_i, c_i]
-    denom = lo - 2 * c0 + hi
-    interior = (best > 0) & (best < len(offsets) - 1) & (denom > 1e-6)
-    frac = np.where(interior, 0.5 * (lo - hi) / np.where(interior, denom, 1.0), 0.0)
-    z = prior + offsets[best] + np.clip(frac, -0.5, 0.5) * cfg.dense_step_m
-    zncc_best = 1.0 - c0
-    good = interior & (zncc_best >= cfg.dense_min_zncc) & (seen[best, r_i, c_i] >= cfg.dense_min_views - 1)
-    z = np.where(good, z, np.nan).astype(np.float32)
+    # coarse to fine: the whole range at three steps, then one coarse step either side of
+    # the coarse answer at the fine step
+    coarse = 3 * cfg.dense_step_m
+    z1, _, good1 = sweep(prior, np.arange(-cfg.dense_range_m, cfg.dense_range_m + 1e-9, coarse), coarse)
+    centre = np.where(good1, z1, prior)
+    if cfg.dense_median:
+        centre = cv2.medianBlur(centre.astype(np.float32), 3).astype(np.float64)
+    z, zncc_best, good = sweep(centre, np.arange(-coarse, coarse + 1e-9, cfg.dense_step_m), cfg.dense_step_m)
+    good &= good1
+    if cfg.dense_median:
+        # spikes (a wrong correlation peak) are single cells: a 3 x 3 median removes them
+        z = cv2.medianBlur(np.where(good, z, centre).astype(np.float32), 3).astype(np.float64)
+    z32 = np.where(good, z, np.nan).astype(np.float32)
     # back to the scene grid: cell values at cell centres, bilinear between them
-    dem = _upsample(z, f, shape)
+    dem = _upsample(z32, f, shape)
     score = _upsample(np.where(good, zncc_best, np.nan).astype(np.float32), f, shape)
     return dem, score
 

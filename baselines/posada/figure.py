@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -15,6 +16,7 @@ from matplotlib.patches import Circle
 from skimage.segmentation import find_boundaries
 
 from hdabench.atomic import atomic_path
+from hdabench.scene import TruthLayers
 
 
 def stage_figure(res: PosadaResult, title: str, out: str | Path) -> Path:
@@ -69,5 +71,59 @@ def stage_figure(res: PosadaResult, title: str, out: str | Path) -> Path:
     out = Path(out)
     with atomic_path(out, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=90, format="png")
+    plt.close(fig)
+    return out
+
+
+def terrain_figure(res: PosadaResult, title: str, out: str | Path, truth: TruthLayers | None = None) -> Path:
+    """The 3D branch (like the seed thesis' Fig. 3.11 and 4.24-4.25): the point cloud from
+    above and from the side with the camera centres, the reconstructed DEM, and the 3D
+    slope and roughness maps beside the truth ones."""
+    t3 = res.terrain
+    if t3 is None:
+        raise ValueError("no 3D branch in this result")
+    cl = t3.cloud
+    fig, axes = plt.subplots(2, 4, figsize=(20, 10), constrained_layout=True)
+    ax = axes.ravel()
+    p, cams = cl.points, cl.centres_refined
+    sc = ax[0].scatter(p[:, 0], p[:, 1], c=p[:, 2], s=1, cmap="terrain")
+    ax[0].plot(cams[:, 0], cams[:, 1], "r.-", ms=4, lw=0.8, label="camera centres")
+    ax[0].set_aspect("equal")
+    ax[0].legend(loc="lower right", fontsize=8)
+    ax[0].set_title(f"sparse cloud, top view ({len(p)} points; x east, y north, m)")
+    fig.colorbar(sc, ax=ax[0], shrink=0.7, label="z (m)")
+    heading = cams[-1, :2] - cams[0, :2]
+    heading = heading / (np.linalg.norm(heading) or 1.0)
+    along = lambda xy: xy @ heading  # noqa: E731
+    ax[1].scatter(along(p[:, :2]), p[:, 2], s=1, c="0.3")
+    ax[1].plot(along(cams[:, :2]), cams[:, 2], "r.-", ms=4, lw=0.8)
+    ax[1].set_title("side view along the flight (m)")
+    ax[1].set_xlabel("distance along the ground track (m)")
+    ax[1].set_ylabel("z (m)")
+
+    def panel(a: Any, img: Any, name: str, cmap: str, vmax: float | None = None) -> None:
+        im = a.imshow(img, cmap=cmap, vmin=0 if vmax is not None else None, vmax=vmax)
+        a.set_title(name)
+        a.set_xticks([])
+        a.set_yticks([])
+        fig.colorbar(im, ax=a, shrink=0.7)
+
+    cov = float(np.isfinite(t3.dem).mean())
+    panel(ax[2], t3.dem, f"3D DEM (m; {cov:.0%} of the grid reconstructed)", "terrain")
+    panel(ax[3], t3.score, "3D safety score (>= 0.5 safe; NaN grey)", "RdYlGn", 1.0)
+    lander_slope = 20.0
+    panel(ax[4], t3.slope_deg, "3D footprint slope (deg)", "magma", lander_slope)
+    panel(ax[5], t3.roughness_m, "3D footprint roughness (m)", "magma", 1.0)
+    if truth is not None:
+        panel(ax[6], truth.slope_deg, f"truth slope (deg, {truth.definition})", "magma", lander_slope)
+        panel(ax[7], truth.roughness_m, "truth roughness (m)", "magma", 1.0)
+    else:
+        ax[6].axis("off")
+        ax[7].axis("off")
+    times = ", ".join(f"{k} {v:.1f} s" for k, v in t3.times_s.items())
+    fig.suptitle(f"{title}: posada 3D branch ({times})")
+    out = Path(out)
+    with atomic_path(out, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=80, format="png")
     plt.close(fig)
     return out

@@ -194,8 +194,23 @@ class Posada:
         terrain = run_terrain3d(scene, self.config) if "3d" in branches else None
         return run_pipeline(scene.image, scene.gsd_m, scene.lander, self.config, terrain, branches)
 
-    def draw_stages(self, image: Any, gsd_m: float, lander: str, title: str, out: Any) -> Any:
-        """Stage figure (enhanced image, superpixels, labels, quadtree, occupancy, sites)."""
-        from hdabench.baselines.posada.figure import stage_figure
+    def draw_stages(
+        self, image: Any, gsd_m: float, lander: str, title: str, out: Any, scene: SceneInput | None = None,
+        truth: Any = None,
+    ) -> Any:  # fmt: skip
+        """Stage figure (enhanced image, superpixels, labels, quadtree, occupancy, sites); for
+        a scene with descent frames and a 3D branch, also the 3D figure (``OUT-3d.png``: the
+        point cloud with the camera centres, the DEM, 3D slope and roughness beside
+        ``truth``'s). Returns the figure paths."""
+        from pathlib import Path
 
-        return stage_figure(run_pipeline(image, gsd_m, lander, self.config), title, out)
+        from hdabench.baselines.posada.figure import stage_figure, terrain_figure
+
+        if scene is None:
+            return stage_figure(run_pipeline(image, gsd_m, lander, self.config), title, out)
+        res = self.run(scene)
+        paths = [stage_figure(res, title, out)]
+        if res.terrain is not None:
+            o = Path(out)
+            paths.append(terrain_figure(res, title, o.with_name(f"{o.stem}-3d.png"), truth))
+        return paths

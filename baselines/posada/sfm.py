@@ -131,7 +131,7 @@ def track_features(
     """
     imgs = [_u8(f.image) for f in frames]
     h, w = imgs[0].shape
-    lk: dict[str, Any] = {"winSize": (cfg.klt_window_px, cfg.klt_window_px), "maxLevel": 3,
+    lk: dict[str, Any] = {"winSize": (cfg.klt_window_px, cfg.klt_window_px), "maxLevel": cfg.klt_levels,
           "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)}  # fmt: skip
     done: list[Track] = []
     live_pts = _detect(imgs[0], np.full((h, w), 255, np.uint8), cfg.orb_features, cfg)
@@ -163,9 +163,12 @@ def track_features(
             ok &= np.linalg.norm(back - start, axis=1) <= cfg.klt_fb_px
             ok &= (nxt[:, 0] >= 0) & (nxt[:, 0] <= w - 1) & (nxt[:, 1] >= 0) & (nxt[:, 1] <= h - 1)
             if ok.sum() >= 16:
-                _, inl = cv2.findFundamentalMat(
-                    live_pts[ok], nxt[ok], cv2.USAC_MAGSAC, cfg.ransac_px, 0.999, 10_000
-                )
+                try:
+                    _, inl = cv2.findFundamentalMat(
+                        live_pts[ok], nxt[ok], cv2.USAC_MAGSAC, cfg.ransac_px, 0.999, 10_000
+                    )
+                except cv2.error:  # degenerate point set (e.g. all on a line): no model
+                    inl = np.zeros((int(ok.sum()), 1), np.uint8)
                 if inl is not None:
                     sel = np.flatnonzero(ok)
                     ok[sel[inl.ravel() == 0]] = False
@@ -208,6 +211,26 @@ def triangulate(
         X = vt[:, -1, :]
         pts[ks] = X[:, :3] / X[:, 3:4]
     return pts
+
+
+def reprojection_px(
+    trks: list[Track], projections: NDArray[np.float64], points: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Mean reprojection error (px) of every track's point over its observations."""
+    out = np.full(len(trks), np.inf)
+    by_len: dict[int, list[int]] = {}
+    for k, (fr, _) in enumerate(trks):
+        by_len.setdefault(fr.size, []).append(k)
+    for ks in by_len.values():
+        fr = np.array([trks[k][0] for k in ks])
+        uv = np.array([trks[k][1] for k in ks], np.float64)
+        X = np.c_[points[ks], np.ones(len(ks))]  # (m, 4)
+        x = np.einsum("mnij,mj->mni", projections[fr], X)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            e = np.linalg.norm(x[..., :2] / x[..., 2:3] - uv, axis=2)
+        e[~(x[..., 2] > 0)] = np.inf
+        out[ks] = e.mean(axis=1)
+    return out
 
 
 def triangulation_angle_deg(
@@ -363,9 +386,15 @@ def reconstruct(frames: tuple[DescentFrame, ...], cfg: PosadaConfig) -> Cloud:
     if len(frames) < max(2, cfg.min_track):
         return empty
     P = np.array([f.K @ np.hstack([f.R, f.t.reshape(3, 1)]) for f in frames])
-    first = replace(cfg, orb_features=max(100, cfg.orb_features // 4))
+    first = replace(
+        cfg,
+        orb_features=max(100, cfg.orb_features // 8),
+        ba_iterations=min(cfg.ba_iterations, 15),
+        klt_levels=3,
+        klt_window_px=21,
+    )
     trks, _ = track_features(frames, first)
-    tick("klt")
+    tick("klt_pass1")
     pts, ok = initial_points(trks, P, nav_c)
     trks = [tr for tr, o in zip(trks, ok, strict=True) if o]
     if len(trks) < 8:
@@ -375,18 +404,24 @@ def reconstruct(frames: tuple[DescentFrame, ...], cfg: PosadaConfig) -> Cloud:
     if ok.sum() < 8:
         return empty
     ground_z = float(np.median(pts[ok, 2]))
-    tick("bundle_adjust")
+    tick("ba_pass1")
     trks, empty.n_features = track_features(frames, cfg, poses, ground_z)
     empty.n_tracks = len(trks)
-    tick("klt")
+    tick("klt_pass2")
     pts, ok = initial_points(trks, P, nav_c)
     trks = [tr for tr, o in zip(trks, ok, strict=True) if o]
     pts = pts[ok]
     tick("triangulate")
     if len(trks) < 8:
         return empty
-    pts, err, nav_c, ref_c, poses = bundle_adjust(frames, trks, pts, cfg)
-    tick("bundle_adjust")
+    # the poses are adjusted on the longest tracks (they fix the geometry best); every
+    # track is then triangulated with the adjusted poses
+    sub = np.argsort([-fr.size for fr, _ in trks], kind="stable")[: cfg.ba_max_points]
+    _, _, nav_c, ref_c, poses = bundle_adjust(frames, [trks[i] for i in sub], pts[sub], cfg)
+    P_ref = np.array([f.K @ np.hstack([R, t.reshape(3, 1)]) for f, (R, t) in zip(frames, poses, strict=True)])
+    pts = triangulate(trks, P_ref)
+    err = reprojection_px(trks, P_ref, pts)
+    tick("ba_pass2")
     n_views = np.array([fr.size for fr, _ in trks], np.int64)
     angle = triangulation_angle_deg(pts, ref_c, trks)
     keep = np.isfinite(pts).all(axis=1) & (err <= cfg.max_reproj_px) & (angle >= cfg.min_tri_angle_deg)

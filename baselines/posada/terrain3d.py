@@ -18,6 +18,9 @@ from hdabench.truth.compute import compute_truth
 # the origin of each site's plane fit lies this far below the site (m): eq. 2.9 fits
 # a x + b y + c z = 1, which cannot hold a plane through the origin
 PLANE_DATUM_M = 100.0
+HOLE_FILL_M = 0.3  # holes in the DEM this wide (Gaussian sigma) are filled for the hazard maps
+PRIOR_NEIGHBOURS = 12
+PRIOR_OUTLIER_M = 1.0
 
 
 def map_to_grid(
@@ -110,7 +113,13 @@ def prior_surface(
     """A smooth surface through the cloud with no holes (the plane sweep's search centre):
     the cloud gridded at a wide ``sigma_m`` on a grid of ``sigma_m / 4`` cells, holes filled
     from the nearest gridded cell, resampled to the scene grid; None when the cloud holds no
-    point over the grid."""
+    point over the grid. Points more than ``PRIOR_OUTLIER_M`` from the median height of
+    their ``PRIOR_NEIGHBOURS`` nearest neighbours are left out first: one wrong point where
+    the cloud is thin would otherwise move the search window off the ground."""
+    if len(points) > PRIOR_NEIGHBOURS:
+        _, nb = cKDTree(points[:, :2]).query(points[:, :2], PRIOR_NEIGHBOURS + 1)
+        local = np.median(points[nb[:, 1:], 2], axis=1)
+        points = points[np.abs(points[:, 2] - local) <= PRIOR_OUTLIER_M]
     f = max(1, int(sigma_m / 4 / gsd_m))
     a, b, c, d, e, g = transform
     coarse_t = (a * f, b * f, c, d * f, e * f, g)
@@ -188,6 +197,21 @@ class SitePlanes:
         return plane_fit(self.points[idx])
 
 
+def fill_small_holes(dem: NDArray[np.float32], sigma_px: float) -> NDArray[np.float32]:
+    """The DEM with holes of about ``sigma_px`` filled by normalised convolution (a Gaussian
+    average of the cells around); larger holes stay NaN. Only the hazard maps use it: a
+    single missing cell would otherwise void every footprint over it."""
+    ok = np.isfinite(dem)
+    if ok.all() or not ok.any():
+        return dem
+    w = cv2.GaussianBlur(ok.astype(np.float32), (0, 0), sigma_px)
+    v = cv2.GaussianBlur(np.where(ok, dem, 0.0).astype(np.float32), (0, 0), sigma_px)
+    fill = (~ok) & (w > 0.25)
+    out = dem.copy()
+    out[fill] = v[fill] / w[fill]
+    return out
+
+
 def hazard_score(
     dem: NDArray[np.float32], gsd_m: float, lander: LanderProfile
 ) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
@@ -196,7 +220,7 @@ def hazard_score(
     footprint cells) and a 3D safety score: 1 - 0.5 x max(slope / limit, roughness / limit),
     clipped to [0, 1], so 0.5 at the lander's limit; NaN where the footprint is not
     fully reconstructed."""
-    tm = compute_truth(dem, gsd_m, lander, definition="plane")
+    tm = compute_truth(fill_small_holes(dem, HOLE_FILL_M / gsd_m), gsd_m, lander, definition="plane")
     ratio = np.maximum(tm.slope_deg / lander.max_slope_deg, tm.roughness_m / lander.max_roughness_m)
     score = np.clip(1.0 - 0.5 * ratio, 0.0, 1.0).astype(np.float32)
     score[~tm.valid] = np.nan
