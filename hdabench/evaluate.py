@@ -428,12 +428,15 @@ def _run_scenes(todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, l
 def _mp_context():  # type: ignore[no-untyped-def]
     """Worker start method: ``fork`` where available (starts in ~20 ms instead of ~2 s for
     ``spawn``, which would dominate the harness overhead), else ``spawn``; the
-    environment variable ``HDABENCH_MP_START`` overrides it."""
+    environment variable ``HDABENCH_MP_START`` overrides it. Where this process has
+    already used open3d (e.g. built a descent suite before evaluating, in one Python
+    session), ``spawn``: a forked child of a process whose open3d thread pools ran crashes
+    in open3d (seen as a dead worker on every scene)."""
     import multiprocessing as mp
+    import sys
 
-    method = os.environ.get("HDABENCH_MP_START") or (
-        "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    )
+    forkable = "fork" in mp.get_all_start_methods() and "open3d" not in sys.modules
+    method = os.environ.get("HDABENCH_MP_START") or ("fork" if forkable else "spawn")
     return get_context(method)
 
 

@@ -60,9 +60,18 @@ def _groups(rows: list[dict[str, Any]]) -> dict[tuple[str, str, str], list[dict[
     return groups
 
 
-def _cell(r: dict[str, Any], key: str, fmt: str) -> str:
+RECON_COLUMNS = (
+    ("dem_rmse_m", "dem_rmse_m ↓", "{:.3f}"),
+    ("dem_p95_abs_m", "dem_p95_abs_m ↓", "{:.3f}"),
+    ("dem_coverage_lit", "dem_coverage_lit ↑", "{:.3f}"),
+)
+
+
+def _cell(r: dict[str, Any], key: str, fmt: str, named: bool = False) -> str:
     v = r.get(key, "")
     txt = fmt.format(v) if v != "" else ""
+    if key == "method" and named:  # several runs of one method: say which run
+        txt += f" ({Path(r['_path']).name})"
     return txt + (" (partial)" if key == "method" and r.get("partial") else "")
 
 
@@ -71,8 +80,13 @@ def render(rows: list[dict[str, Any]], fmt: str = "md") -> str:
     groups = _groups(rows)
     parts = []
     for (suite, split, version), g in groups.items():
-        head = [c[1] for c in COLUMNS]
-        body = [[_cell(r, k, f) for k, _, f in COLUMNS] for r in g]
+        cols = COLUMNS + (RECON_COLUMNS if any("recon-v1" in r.get("metric_groups", ()) for r in g) else ())
+        head = [c[1] for c in cols]
+        methods = [r.get("method") for r in g]
+        body = [
+            [_cell(r, k, f, methods.count(r.get("method")) > 1 and "_path" in r) for k, _, f in cols]
+            for r in g
+        ]
         if fmt == "md":
             parts.append(f"### {suite} [{split}], metrics {version}\n")
             parts.append("| rank | " + " | ".join(head) + " |")
@@ -81,7 +95,7 @@ def render(rows: list[dict[str, Any]], fmt: str = "md") -> str:
             parts.append("")
         elif fmt == "csv":
             if not parts:
-                parts.append("suite,split,metrics_version,rank," + ",".join(k for k, _, _ in COLUMNS))
+                parts.append("suite,split,metrics_version,rank," + ",".join(k for k, _, _ in cols))
             parts += [f"{suite},{split},{version},{i + 1}," + ",".join(b) for i, b in enumerate(body)]
         elif fmt == "html":
             parts.append(

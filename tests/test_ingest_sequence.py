@@ -45,7 +45,8 @@ def _sequence(tmp_path: Path, n: int = 4) -> tuple[Path, Path, Path, list]:  # t
 
 def test_ingested_sequence_round_trips_and_evaluates(tmp_path: Path) -> None:
     dem, frames, posedir, poses = _sequence(tmp_path)
-    rep = ingest([dem], tmp_path / "suite", tile=256, frames_dir=frames, poses_dir=posedir, log=lambda m: None)
+    quiet = {"log": lambda m: None}
+    rep = ingest([dem], tmp_path / "suite", tile=256, frames_dir=frames, poses_dir=posedir, **quiet)
     meta = json.loads((tmp_path / "suite" / "suite.json").read_text())
     assert meta["frames"] == 4 and meta["frame_px"] == [96, 96]
     si = read_scene_input(tmp_path / "suite" / "scenes" / rep.scenes[0], with_frames=True)
@@ -61,7 +62,7 @@ def test_ingested_sequence_round_trips_and_evaluates(tmp_path: Path) -> None:
     assert res.summary["n_failed"] == 0 and res.summary["dem_coverage"] == 0.0
     assert "recon-v1" in res.summary["metric_groups"]
     # a rerun resumes (same key), other options would recompute
-    rep2 = ingest([dem], tmp_path / "suite", tile=256, frames_dir=frames, poses_dir=posedir, log=lambda m: None)
+    rep2 = ingest([dem], tmp_path / "suite", tile=256, frames_dir=frames, poses_dir=posedir, **quiet)
     assert rep2.scenes == rep.scenes
 
 

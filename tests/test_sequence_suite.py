@@ -149,3 +149,23 @@ def test_frames_option_only_for_sequence_suites(tmp_path: Path) -> None:
         build_suite("synth-moon-tiny", tmp_path / "x", 1, frames=5)
     with pytest.raises(InputError, match=r"2\.\.50"):
         build_suite("synth-moon-descent-v1", tmp_path / "y", 1, frames=51)
+
+
+def test_posada_branches_on_the_sequence_track(descent: Path, tmp_path: Path) -> None:
+    """All three variants run on a sequence suite; recon-v1 is scored beside hda-v1, whose
+    figures for branches=2d are those of the 2d track (version 2 answers as version 1)."""
+    from hdabench.evaluate import evaluate
+
+    out = {}
+    for b in ("2d", "3d", "2d+3d"):
+        res = evaluate("posada", str(descent), "all", 1, tmp_path / "r", run=b, track="sequence",
+                       params={"branches": b}, log=lambda s: None)  # fmt: skip
+        assert res.summary["n_failed"] == 0
+        assert res.summary["metric_groups"] == ["hda-v1", "recon-v1"]
+        assert 0.0 <= res.summary["dem_coverage"] <= 1.0
+        out[b] = res.summary
+    assert out["2d"]["dem_coverage"] == 0.0  # the 2D branch reconstructs nothing
+    flat = evaluate("posada", str(descent), "all", 1, tmp_path / "r", run="flat", log=lambda s: None)
+    assert "dem_rmse_m" not in flat.summary and "metric_groups" in flat.summary
+    assert flat.summary["p_safe_top1"] == out["2d"]["p_safe_top1"]
+    assert flat.summary["false_safe_rate"] == out["2d"]["false_safe_rate"]

@@ -72,6 +72,13 @@ class PosadaConfig:
         dem_min_support: a DEM cell is reconstructed when about this many points lie within
             ``dem_sigma_m`` of it.
         site_min_points: a site's plane fit needs at least this many points in the footprint.
+        fuse_hazard_score: with ``2d+3d`` a cell the 2D map frees is occupied when its 3D
+            safety score is below this (0.5 = the lander's limits; lower asks for a clear
+            3D hazard, a margin for the reconstruction's noise). Chosen on the train split
+            (``eval posada --split train --track sequence --param fuse_hazard_score=...``).
+        fuse_mode: ``mask``: 3D hazards are occupied cells before the safe centres and sites
+            are found; ``veto``: the 2D map's safe centres and sites, those the 3D score calls
+            hazards (below ``fuse_hazard_score``; sites below 0.5) removed.
         dense: run the plane sweep (:mod:`.dense`) for the DEM; else grid the sparse cloud.
         dense_cell_m, dense_range_m, dense_step_m: sweep cell size, search half-range about
             the sparse prior, and height step (m).
@@ -127,6 +134,8 @@ class PosadaConfig:
     dem_sigma_m: float = 1.0
     dem_min_support: float = 3.0
     site_min_points: int = 6
+    fuse_hazard_score: float = 0.3
+    fuse_mode: str = "mask"
     dense: bool = True
     dense_cell_m: float = 0.2
     dense_range_m: float = 3.0
@@ -193,6 +202,8 @@ class PosadaConfig:
         need(0 < self.dem_sigma_m <= 50, "dem_sigma_m", "in (0, 50]")
         need(self.dem_min_support > 0, "dem_min_support", "> 0")
         need(self.site_min_points >= 3, "site_min_points", ">= 3")
+        need(0 <= self.fuse_hazard_score <= 1, "fuse_hazard_score", "in [0, 1]")
+        need(self.fuse_mode in ("mask", "veto"), "fuse_mode", "mask or veto")
         need(0 < self.dense_cell_m <= 5 and 0 < self.dense_step_m <= self.dense_range_m <= 50, "dense_step_m",
              "in (0, dense_range_m], with dense_range_m <= 50 and dense_cell_m in (0, 5]")  # fmt: skip
         need(2 <= self.dense_frames <= 100 and 2 <= self.dense_min_views <= self.dense_frames, "dense_frames",

@@ -145,9 +145,12 @@ def run_pipeline(
     measured = None
     if terrain is not None and "3d" in branches:
         with np.errstate(invalid="ignore"):
-            hazard3d = terrain.score < 0.5  # NaN (not reconstructed) compares False
+            hazard3d = terrain.score < cfg.fuse_hazard_score  # NaN (not reconstructed) compares False
             safe3d = terrain.score >= 0.5
-        free = free & ~hazard3d if branches == "2d+3d" else safe3d
+        if branches == "3d":
+            free = safe3d
+        elif cfg.fuse_mode == "mask":
+            free = free & ~hazard3d
         usable = usable or branches == "3d"
         radius_m = lander.footprint_diameter_m / 2.0
 
@@ -158,6 +161,11 @@ def run_pipeline(
             return fit.slope_deg, fit.roughness_m, lander.max_slope_deg, lander.max_roughness_m
 
     safety, dist, cands = stages.safety_and_sites(free, img01, usable, r_fp, r_vfde, gsd_m, cfg, measured)
+    if terrain is not None and branches == "2d+3d" and cfg.fuse_mode == "veto":
+        # the 2D map's free space and candidates, vetoed where the 3D score is low
+        s3 = np.where(np.isfinite(terrain.score), terrain.score, 1.0).astype(np.float32)
+        safety = np.minimum(safety, np.where(s3 < cfg.fuse_hazard_score, s3, 1.0)).astype(np.float32)
+        cands = [c for c in cands if s3[c.row, c.col] >= 0.5]
     sites = tuple(
         Site(float(c.row), float(c.col), float((cfg.k_slope + cfg.k_roughness + cfg.k_area) / c.cost))
         for c in cands[: cfg.n_sites]
