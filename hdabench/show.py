@@ -8,6 +8,7 @@ has a scale bar.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -18,6 +19,15 @@ from matplotlib.patches import Circle, Rectangle
 
 from hdabench.atomic import atomic_path
 from hdabench.scene import Scene
+
+
+def save_figure(fig: Any, out: str | Path, dpi: int = 90) -> Path:
+    """Write a matplotlib figure as PNG atomically and close it; returns the path."""
+    path = Path(out)
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
+    plt.close(fig)
+    return path
 
 
 def _scale_bar(ax, gsd_m: float, shape: tuple[int, int]) -> None:  # type: ignore[no-untyped-def]
@@ -94,11 +104,7 @@ def show_scene(scene: Scene, out: str | Path) -> Path:
         a.set_yticks([])
         _scale_bar(a, scene.gsd_m, img.shape)
     fig.suptitle(f"{scene.id}  ({scene.body}, {scene.gsd_m:g} m/px, {img.shape[0]}x{img.shape[1]} px)")
-    out = Path(out)
-    with atomic_path(out, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=90, format="png")
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=90)
 
 
 def show_detection(scene: Scene, safety: np.ndarray, sites: tuple, method: str, out: str | Path) -> Path:  # type: ignore[type-arg]
@@ -128,8 +134,4 @@ def show_detection(scene: Scene, safety: np.ndarray, sites: tuple, method: str, 
         ax.set_yticks([])
         _scale_bar(ax, scene.gsd_m, img.shape)
     fig.suptitle(f"{scene.id}: sites ringed green when truly safe, red when not")
-    out = Path(out)
-    with atomic_path(out, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=80, format="png")
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=80)

@@ -169,3 +169,16 @@ def test_posada_branches_on_the_sequence_track(descent: Path, tmp_path: Path) ->
     assert "dem_rmse_m" not in flat.summary and "metric_groups" in flat.summary
     assert flat.summary["p_safe_top1"] == out["2d"]["p_safe_top1"]
     assert flat.summary["false_safe_rate"] == out["2d"]["false_safe_rate"]
+
+
+def test_stage_figure_adds_the_3d_figure(
+    descent: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hdabench.cli import main
+
+    scene_dir = next((descent / "scenes").iterdir())
+    out = tmp_path / "st.png"
+    assert main(["show", str(scene_dir), "--method", "posada", "--stages", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out.split()
+    assert printed == [str(out), str(tmp_path / "st-3d.png")]
+    assert out.stat().st_size > 10_000 and (tmp_path / "st-3d.png").stat().st_size > 10_000

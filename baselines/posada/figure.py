@@ -15,8 +15,8 @@ from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle
 from skimage.segmentation import find_boundaries
 
-from hdabench.atomic import atomic_path
 from hdabench.scene import TruthLayers
+from hdabench.show import save_figure
 
 
 def stage_figure(res: PosadaResult, title: str, out: str | Path) -> Path:
@@ -68,11 +68,7 @@ def stage_figure(res: PosadaResult, title: str, out: str | Path) -> Path:
         a.set_xticks([])
         a.set_yticks([])
     fig.suptitle(f"{title}: posada 2D branch ({res.times_s.get('total', 0):.2f} s)")
-    out = Path(out)
-    with atomic_path(out, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=90, format="png")
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=90)
 
 
 def terrain_figure(res: PosadaResult, title: str, out: str | Path, truth: TruthLayers | None = None) -> Path:
@@ -122,8 +118,4 @@ def terrain_figure(res: PosadaResult, title: str, out: str | Path, truth: TruthL
         ax[7].axis("off")
     times = ", ".join(f"{k} {v:.1f} s" for k, v in t3.times_s.items())
     fig.suptitle(f"{title}: posada 3D branch ({times})")
-    out = Path(out)
-    with atomic_path(out, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=80, format="png")
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=80)
