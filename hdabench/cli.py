@@ -189,6 +189,23 @@ def _build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     ig.add_argument("--out", required=True, help="suite folder")
 
+    tl = sub.add_parser("tiles", parents=[quiet], help="labelled training tiles of a suite")
+    tl.add_argument("suite", help="suite name or folder (built or ingested)")
+    tl.add_argument(
+        "--split", default="all", choices=("train", "val", "test", "all"), help="split (default: all)"
+    )
+    tl.add_argument("--size", type=int, default=256, help="tile size (px; default: 256)")
+    tl.add_argument("--stride", type=int, default=256, help="tile step (px; default: 256)")
+    tl.add_argument(
+        "--format", default="geotiff", choices=("geotiff", "npz"), help="tile files (default: geotiff)"
+    )
+    tl.add_argument(
+        "--layers",
+        help="comma-separated layers (default: image,safe,valid,slope_deg,roughness_m,shadow,hazard)",
+    )
+    tl.add_argument("--workers", type=int, default=0, help="parallel processes (0: all CPUs)")
+    tl.add_argument("--out", required=True, help="output folder")
+
     fe = sub.add_parser("fetch", parents=[quiet], help="download the products a recipe lists (resumable)")
     fe.add_argument("recipe", help="TOML recipe ([[product]] url, sha256, size, name) or a built-in name")
     fe.add_argument("--mirror", help="base URL replacing the recipe's base_url")
@@ -236,6 +253,32 @@ def _cmd_truth(args: argparse.Namespace) -> int:
             f"{s.out}: {s.shape[0]}x{s.shape[1]} px at {s.gsd_m:g} m/px, lander {lander.name}, "
             f"{args.definition}: {s.n_valid} valid centres, {frac:.1%} of them safe "
             f"({time.perf_counter() - t0:.2f} s)"
+        )
+    return 0
+
+
+def _cmd_tiles(args: argparse.Namespace) -> int:
+    from hdabench.tiles import LAYERS, write_tiles
+
+    progress = _Progress(args.quiet, "scene", f"tiles {args.suite}")
+    layers = tuple(v.strip() for v in args.layers.split(",") if v.strip()) if args.layers else LAYERS
+    try:
+        rep = write_tiles(
+            args.suite,
+            args.out,
+            args.split,
+            args.size,
+            args.stride,
+            args.format,
+            layers,
+            args.workers,
+            progress,
+        )
+    finally:
+        progress.close()
+    if not args.quiet:
+        print(
+            f"{rep.folder}: {rep.n_tiles} tiles from {rep.n_scenes} scenes ({rep.reused} scenes already done)"
         )
     return 0
 
@@ -495,6 +538,7 @@ _COMMANDS = {
     "info": _cmd_info,
     "fetch": _cmd_fetch,
     "ingest": _cmd_ingest,
+    "tiles": _cmd_tiles,
     "show": _cmd_show,
     "list": _cmd_list,
     "demo": _cmd_demo,
