@@ -119,7 +119,12 @@ def _build_parser() -> argparse.ArgumentParser:
         "--track",
         default="2d",
         help="inputs the method may use: the nadir image (2d), or also the descent frames with navigation "
-        "poses (sequence; needs a sequence suite such as synth-moon-descent-v1)",
+        "poses (sequence; needs a sequence suite such as synth-moon-descent-v1), or also a lidar DEM (lidar)",
+    )
+    e.add_argument(
+        "--lidar",
+        default="alhat-flash-lidar",
+        help="lidar profile of the lidar track (default: alhat-flash-lidar)",
     )
     e.add_argument("--workers", type=int, default=1, help="parallel method processes")
     e.add_argument("--out", default="results", help="results root")
@@ -340,6 +345,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             log=progress.log,
             progress=progress,
             retry_failed=args.retry_failed,
+            lidar=args.lidar,
         )
     finally:
         progress.close()

@@ -46,7 +46,8 @@ from hdabench.registry import LoadedMethod, load_method
 from hdabench.scene_io import read_scene, read_scene_input
 
 SPLITS = ("train", "val", "test", "all")
-TRACKS = ("2d", "sequence")  # the lidar track comes with its sensor model
+TRACKS = ("2d", "sequence", "lidar")
+DEFAULT_LIDAR = "alhat-flash-lidar"
 RECON_TRACKS = ("sequence",)  # tracks scored with recon-v1 as well as hda-v1
 _PACKAGES = ("numpy", "scipy", "rasterio", "opencv-python-headless", "numba", "scikit-image", "pandas")
 
@@ -180,11 +181,14 @@ def evaluate(
     params: dict[str, Any] | None = None,
     track: str = "2d",
     log: Callable[[str], None] = print,
+    lidar: str = DEFAULT_LIDAR,
     progress: Callable[[int, int], None] | None = None,
     retry_failed: bool = False,
 ) -> RunResult:
     """Evaluate a method on a suite split; resume an existing run of the same name
-    (``retry_failed``: run its failed scenes again instead of keeping their failures)."""
+    (``retry_failed``: run its failed scenes again instead of keeping their failures).
+    On the ``lidar`` track the method gets ``SceneInput.lidar_dem_m``, the truth DEM seen by
+    the lidar profile ``lidar`` (:mod:`hdabench.lidar`), never the truth DEM itself."""
     if split not in SPLITS:
         raise InputError(f"unknown split {split!r}; use one of {SPLITS}")
     if track not in TRACKS:
@@ -238,6 +242,7 @@ def evaluate(
         "truth_definition": suite_ref.meta.get("truth_definition"),
         "lander": suite_ref.meta.get("lander"),
         "track": track,
+        **({"lidar": _lidar_meta(lidar)} if track == "lidar" else {}),
         "seeds": {
             "suite": suite_ref.meta.get("seed"),
             "metrics_mc": cfg.hda.mc_seed,
@@ -280,7 +285,9 @@ def evaluate(
         if progress:
             progress(len(rows), len(ids))
 
-    _run_scenes(todo, suite_ref, lm, blob, workers, cfg, record, log, track)
+    _run_scenes(
+        todo, suite_ref, lm, blob, workers, cfg, record, log, track, lidar if track == "lidar" else None
+    )
 
     table = pd.DataFrame([rows[s] for s in ids])
     summary = _summary(table, run_meta, len(ids))
@@ -317,6 +324,7 @@ def _check_resume(folder: Path, run_meta: dict[str, Any]) -> list[dict[str, Any]
         ),
         "metrics signature": (old.get("metrics", {}).get("signature"), run_meta["metrics"]["signature"]),
         "metric groups": (old.get("metrics", {}).get("groups"), run_meta["metrics"].get("groups")),
+        "lidar profile": (old.get("lidar"), run_meta.get("lidar")),
     }
     for what, (was, now) in checks.items():
         if was != now:
@@ -398,14 +406,44 @@ def _score(
     return _row(scene_id, split, "failed", str(payload), t, scene.shape, cfg.worst())
 
 
-def _load_input(suite_ref: SuiteRef, scene_id: str, needs_truth: bool, track: str = "2d") -> Any:
+def _lidar_meta(name: str) -> dict[str, Any]:
+    from hdabench.lidar import VERSION, get_lidar
+
+    return {"version": VERSION, **get_lidar(name).to_dict()}
+
+
+def _lidar_input(suite_ref: SuiteRef, scene_id: str, lidar: str) -> Any:
+    """The scene input with the lidar DEM: simulated here, in the main process, from the truth
+    DEM (which the method never receives), seeded by the scene id and profile."""
+    import dataclasses
+
+    import numpy as np
+
+    from hdabench.lidar import get_lidar, scene_seed, simulate_dem
+
+    scene = read_scene(suite_ref.folder / "scenes" / scene_id)
+    prof = get_lidar(lidar)
+    rng = np.random.default_rng(scene_seed(scene_id, prof))
+    dem = simulate_dem(scene.truth.dem_m, scene.gsd_m, prof, scene.sun.azimuth_deg, rng)
+    return dataclasses.replace(scene.input, lidar_dem_m=dem)
+
+
+def _load_input(
+    suite_ref: SuiteRef, scene_id: str, needs_truth: bool, track: str = "2d", lidar: str | None = None
+) -> Any:
     """What the method is handed: the whole scene (the oracle), or its input for the track
-    (descent frames only on the ``sequence`` track)."""
+    (descent frames only on the ``sequence`` track, the lidar DEM only on ``lidar``)."""
     d = suite_ref.folder / "scenes" / scene_id
-    return read_scene(d) if needs_truth else read_scene_input(d, with_frames=track == "sequence")
+    if needs_truth:
+        return read_scene(d)
+    if track == "lidar" and lidar is not None:
+        return _lidar_input(suite_ref, scene_id, lidar)
+    return read_scene_input(d, with_frames=track == "sequence")
 
 
-def _run_scenes(todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, log, track="2d") -> None:  # type: ignore[no-untyped-def]
+def _run_scenes(
+    todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, log, track="2d", lidar=None
+) -> None:  # type: ignore[no-untyped-def]
     """Run ``todo`` scenes, ``workers`` at a time, isolating crashes to the scene that caused them."""
     queue = list(todo)
     suspects: list[str] = []
@@ -414,7 +452,7 @@ def _run_scenes(todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, l
             batch, n_workers = [suspects.pop(0)], 1
         else:
             batch, queue, n_workers = queue, [], workers
-        crashed = _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track)
+        crashed = _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track, lidar)
         if crashed:
             if len(batch) == 1:
                 record(
@@ -425,31 +463,37 @@ def _run_scenes(todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, l
                 suspects.extend(crashed)
 
 
-def _mp_context():  # type: ignore[no-untyped-def]
+def _mp_context(lidar: bool = False):  # type: ignore[no-untyped-def]
     """Worker start method: ``fork`` where available (starts in ~20 ms instead of ~2 s for
     ``spawn``, which would dominate the harness overhead), else ``spawn``; the
     environment variable ``HDABENCH_MP_START`` overrides it. Where this process has
     already used open3d (e.g. built a descent suite before evaluating, in one Python
     session), ``spawn``: a forked child of a process whose open3d thread pools ran crashes
-    in open3d (seen as a dead worker on every scene)."""
+    in open3d (seen as a dead worker on every scene). The same where numba's parallel
+    kernels have run here on its OpenMP layer (GNU OpenMP aborts a forked child), and on
+    the lidar track, whose inputs are simulated in this process while workers start."""
     import multiprocessing as mp
     import sys
 
-    forkable = "fork" in mp.get_all_start_methods() and "open3d" not in sys.modules
+    forkable = "fork" in mp.get_all_start_methods() and "open3d" not in sys.modules and not lidar
+    if forkable and "numba" in sys.modules:
+        from numba.np.ufunc import parallel
+
+        forkable = not getattr(parallel, "_is_initialized", False)
     method = os.environ.get("HDABENCH_MP_START") or ("fork" if forkable else "spawn")
     return get_context(method)
 
 
-def _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track="2d") -> list[str]:  # type: ignore[no-untyped-def]
+def _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track="2d", lidar=None) -> list[str]:  # type: ignore[no-untyped-def]
     """Run a batch in one pool; return the scenes left unfinished if the pool broke."""
-    ctx = _mp_context()
+    ctx = _mp_context(lidar is not None)
     pending: dict[Future[Any], str] = {}
     it = iter(batch)
     nxt: tuple[str, Any] | None = None
 
     def prefetch() -> tuple[str, Any] | None:
         sid = next(it, None)
-        return None if sid is None else (sid, _load_input(suite_ref, sid, lm.needs_truth, track))
+        return None if sid is None else (sid, _load_input(suite_ref, sid, lm.needs_truth, track, lidar))
 
     threads = max(1, len(os.sched_getaffinity(0)) // n_workers)
     with ProcessPoolExecutor(

@@ -129,10 +129,12 @@ def test_eval_bad_input(eval_suite, tmp_path, capsys):
     assert "did you mean" in capsys.readouterr().err
     assert main(["eval", "random", "--suite", str(tmp_path / "missing"), "--out", str(tmp_path)]) == 2
     assert "hdabench build" in capsys.readouterr().err
-    assert (
-        main(["eval", "random", "--suite", str(eval_suite), "--track", "lidar", "--out", str(tmp_path)]) == 2
-    )
+    radar = ["--track", "radar", "--out", str(tmp_path)]
+    assert main(["eval", "random", "--suite", str(eval_suite), *radar]) == 2
     assert "not available" in capsys.readouterr().err
+    bad_lidar = ["--track", "lidar", "--lidar", "alhat-flash-lidr", "--out", str(tmp_path)]
+    assert main(["eval", "random", "--suite", str(eval_suite), *bad_lidar]) == 2
+    assert "did you mean" in capsys.readouterr().err
     assert (
         main(
             [

@@ -1,0 +1,103 @@
+"""The lidar track (issue 12): sensor model statistics, the ``alhat`` baseline, evaluation."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hdabench.baselines.alhat import Alhat
+
+from hdabench.demo import example_dem
+from hdabench.errors import InputError
+from hdabench.evaluate import evaluate
+from hdabench.landers import get_lander
+from hdabench.lidar import get_lidar, lidar_profiles, simulate_dem
+from hdabench.scene import SceneInput, Sun
+from hdabench.truth import compute_truth
+
+
+def test_profiles_have_sources() -> None:
+    p = get_lidar("alhat-flash-lidar")
+    assert p.array_px == 128 and p.sources["range_sigma_m"].startswith("Amzajerdian")
+    assert p.post_spacing_m == pytest.approx(0.1)
+    assert set(lidar_profiles()) >= {"alhat-flash-lidar", "ideal-lidar"}
+    with pytest.raises(InputError, match="did you mean"):
+        get_lidar("alhat-flash-lidr")
+
+
+def test_noise_and_dropout_statistics_match_the_profile() -> None:
+    flat = np.zeros((400, 400))
+    prof = dataclasses.replace(get_lidar("alhat-flash-lidar"), off_nadir_deg=0.0, ifov_mrad=0.0)
+    dem = simulate_dem(flat, 0.1, prof, 270.0, np.random.default_rng(0))
+    got = np.isfinite(dem)
+    assert abs(1 - got.mean() - prof.dropout_fraction) < 0.003
+    assert abs(float(np.mean(dem[got]))) < 0.002
+    assert float(np.std(dem[got])) == pytest.approx(prof.range_sigma_m, rel=0.02)
+    # off nadir: vertical noise is cos(off-nadir) of the range noise; a wall hides the cells behind it
+    tilted = dataclasses.replace(prof, off_nadir_deg=30.0, dropout_fraction=0.0)
+    d2 = simulate_dem(flat, 0.1, tilted, 270.0, np.random.default_rng(1))
+    assert float(np.nanstd(d2)) == pytest.approx(prof.range_sigma_m * np.cos(np.radians(30)), rel=0.03)
+    wall = flat.copy()
+    wall[:, 200:205] = 5.0
+    d3 = simulate_dem(
+        wall, 0.1, dataclasses.replace(tilted, range_sigma_m=0.0), 90.0, np.random.default_rng(2)
+    )
+    # west of a 5 m wall seen from the east at 30 deg off nadir: 5 m x tan(30 deg) = 2.9 m hidden
+    assert np.isnan(d3[10:390, 175:198]).all()
+    assert np.isfinite(d3[10:390, 150:165]).all() and np.isfinite(d3[10:390, 230:]).all()
+    # coarser posts than the grid: interpolated between posts
+    d4 = simulate_dem(np.tile(np.arange(400.0) * 0.05, (400, 1)), 0.1,
+                      dataclasses.replace(prof, range_sigma_m=0.0, dropout_fraction=0.0, ifov_mrad=0.6),
+                      270.0, np.random.default_rng(3))  # fmt: skip
+    np.testing.assert_allclose(d4[:, :390], np.tile(np.arange(390.0) * 0.05, (400, 1)), atol=1e-4)
+
+
+def _input(dem: np.ndarray, gsd: float, lander: str) -> SceneInput:
+    return SceneInput(
+        id="t", body="moon", gsd_m=gsd, crs_wkt="", transform=(gsd, 0, 0, 0, -gsd, 0), sun=Sun(80.0, 270.0),
+        image=np.zeros(dem.shape, np.float32), lidar_dem_m=dem.astype(np.float32), lander=lander,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("definition", ["pads-v2", "plane"])
+def test_alhat_equals_the_truth_on_a_clean_dem(definition: str) -> None:
+    dem = example_dem(256, 0.1, seed=3).astype(np.float32)
+    lander = get_lander("alhat")
+    assert not lander.shadow_is_hazard
+    det = Alhat(definition=definition, noise_sigma_m=0.0, smooth_m=0.0)(_input(dem, 0.1, "alhat"))
+    truth = compute_truth(dem, 0.1, lander, definition)
+    np.testing.assert_array_equal(det.safety > 0.5, truth.safe)
+    for s in det.sites:
+        assert truth.safe[int(s.row), int(s.col)]
+    # a noise margin only removes safe centres
+    det2 = Alhat(definition=definition, noise_sigma_m=0.05, smooth_m=0.0)(_input(dem, 0.1, "alhat"))
+    assert not ((det2.safety > 0.5) & ~truth.safe).any()
+
+
+def test_alhat_needs_the_lidar_track() -> None:
+    si = dataclasses.replace(_input(np.zeros((64, 64)), 0.1, "alhat"), lidar_dem_m=None)
+    with pytest.raises(InputError, match="--track lidar"):
+        Alhat()(si)
+
+
+def test_lidar_track_end_to_end(eval_suite: Path, tmp_path: Path) -> None:
+    res = evaluate("alhat", str(eval_suite), "test", 1, tmp_path / "r", track="lidar", log=lambda m: None)
+    assert res.summary["n_failed"] == 0
+    assert res.folder.name == "default-lidar"
+    import json
+
+    meta = json.loads((res.folder / "run.json").read_text())
+    assert meta["lidar"]["name"] == "alhat-flash-lidar" and meta["lidar"]["version"] == "lidar-1"
+    ideal = evaluate("alhat", str(eval_suite), "test", 1, tmp_path / "r", run="ideal", track="lidar",
+                     lidar="ideal-lidar", log=lambda m: None,
+                     params={"noise_sigma_m": 0.0, "definition": "pads", "smooth_m": 0.0},
+)  # fmt: skip
+    # the ideal lidar sees the truth DEM: every truly safe centre is found (its false safes
+    # are the shadowed centres Nova-C's truth adds, which a lidar cannot see)
+    assert ideal.summary["n_failed"] == 0 and ideal.summary["safe_recall"] == 1.0
+    assert res.summary["safe_recall"] < ideal.summary["safe_recall"]  # the noise margin costs recall
+    # a method on the 2d track gets no lidar DEM
+    two_d = evaluate("alhat", str(eval_suite), "test", 1, tmp_path / "r", run="2d", log=lambda m: None)
+    assert two_d.all_failed and "--track lidar" in two_d.first_failure()
