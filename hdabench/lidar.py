@@ -16,9 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
-from importlib import resources
 
 import cv2
 import numpy as np
@@ -26,6 +24,7 @@ from numpy.typing import NDArray
 
 from hdabench.errors import InputError, did_you_mean
 from hdabench.render.shadows import cast_shadows
+from hdabench.tomlfile import builtin_profiles
 
 VERSION = "lidar-1"
 _FIELDS = ("array_px", "range_sigma_m", "altitude_m", "ifov_mrad", "off_nadir_deg", "dropout_fraction")
@@ -64,24 +63,11 @@ class LidarProfile:
 
 def lidar_profiles() -> dict[str, LidarProfile]:
     """The built-in lidar profiles by name."""
-    raw = tomllib.loads(resources.files("hdabench").joinpath("data/lidars.toml").read_text(encoding="utf-8"))
     out = {}
-    for name, tab in raw.items():
-        missing = [k for k in _FIELDS if k not in tab]
-        if missing:
-            raise InputError(f"lidar profile {name!r}: missing {', '.join(missing)}")
-        notes = dict(tab.get("sources", {}))
-        out[name] = LidarProfile(
-            name=name,
-            array_px=int(tab["array_px"]),
-            range_sigma_m=float(tab["range_sigma_m"]),
-            altitude_m=float(tab["altitude_m"]),
-            ifov_mrad=float(tab["ifov_mrad"]),
-            off_nadir_deg=float(tab["off_nadir_deg"]),
-            dropout_fraction=float(tab["dropout_fraction"]),
-            description=str(tab.get("description", "")),
-            sources={k: notes.get(k, "assumed") for k in _FIELDS},
-        )
+    for name, kw in builtin_profiles("lidars.toml", _FIELDS, "lidar profile").items():
+        kw["array_px"] = int(kw["array_px"])
+        kw.update({k: float(kw[k]) for k in _FIELDS[1:]})
+        out[name] = LidarProfile(**kw)
     return out
 
 

@@ -14,16 +14,14 @@ its field of view.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.errors import InputError, did_you_mean
 from hdabench.render.sensor import Sensor
+from hdabench.tomlfile import builtin_profiles
 
 _FIELDS = (
     "width_px",
@@ -76,21 +74,10 @@ class CameraProfile:
 
 def camera_profiles() -> dict[str, CameraProfile]:
     """The built-in camera profiles by name."""
-    raw = tomllib.loads(resources.files("hdabench").joinpath("data/cameras.toml").read_text(encoding="utf-8"))
-    out = {}
-    for name, tab in raw.items():
-        notes = dict(tab.get("sources", {}))
-        missing = [k for k in _FIELDS if k not in tab]
-        if missing:
-            raise InputError(f"camera profile {name!r}: missing {', '.join(missing)}")
-        vals: dict[str, Any] = {k: tab[k] for k in _FIELDS}
-        out[name] = CameraProfile(
-            name=name,
-            description=str(tab.get("description", "")),
-            **vals,
-            sources={k: notes.get(k, "assumed") for k in _FIELDS},
-        )
-    return out
+    return {
+        n: CameraProfile(**kw)
+        for n, kw in builtin_profiles("cameras.toml", _FIELDS, "camera profile").items()
+    }
 
 
 def get_camera(name: str) -> CameraProfile:
