@@ -100,9 +100,7 @@ def simulate_dem(
     if profile.off_nadir_deg > 0:
         filled = np.where(hidden, np.nanmedian(z) if (~hidden).any() else 0.0, z)
         hidden = hidden | cast_shadows(filled, gsd_m, profile.off_nadir_deg, view_azimuth_deg)
-    step = profile.post_spacing_m / gsd_m if profile.post_spacing_m > 0 else 1.0
-    if step < 1.0:
-        step = 1.0  # posts finer than the grid: one per cell
+    step = max(1.0, profile.post_spacing_m / gsd_m)  # posts finer than the grid (or 0): one per cell
     # posts at fractional grid positions (rows, cols), spaced step cells
     pr = np.arange(0.0, h - 1 + 1e-9, step)
     pc = np.arange(0.0, w - 1 + 1e-9, step)

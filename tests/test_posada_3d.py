@@ -172,8 +172,8 @@ def test_detection_dem_is_validated() -> None:
 def test_branch_parameter_errors() -> None:
     with pytest.raises(InputError, match="branches"):
         Posada(branches="4d")
-    with pytest.raises(InputError, match="match_gaps"):
-        Posada(match_gaps="0,x")
+    with pytest.raises(InputError, match="dense_window_cells"):
+        Posada(dense_window_cells=2)
     from hdabench.baselines.posada.method import resolve_branches
 
     assert resolve_branches(PosadaConfig(), has_frames=True) == "2d+3d"

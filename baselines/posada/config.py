@@ -50,12 +50,8 @@ class PosadaConfig:
             ``2d+3d`` (both, fused); ``auto`` = ``2d+3d`` when the scene has descent frames
             (the sequence track), else ``2d``.
         orb_features, orb_fast_threshold: ORB keypoints per frame and FAST threshold.
-        match_gaps: frame i is matched with frames i + g for each g in this comma-separated
-            list (wide gaps give the long baselines that fix depth; consecutive frames of a
-            glide see the terrain from almost the same direction).
         min_tri_angle_deg: points whose rays meet at a smaller angle are dropped (depth is
             ill-conditioned there).
-        match_ratio: Lowe's ratio test on Hamming distances.
         ransac_px: fundamental-matrix inlier threshold (px).
         min_track: a point must be seen in at least this many frames.
         klt_levels: Lucas-Kanade pyramid levels above the frame on ground-warped frames (the
@@ -117,8 +113,6 @@ class PosadaConfig:
     branches: str = "auto"
     orb_features: int = 6000
     orb_fast_threshold: int = 5
-    match_gaps: str = "1,2,4,8"
-    match_ratio: float = 0.8
     ransac_px: float = 1.0
     min_track: int = 3
     klt_window_px: int = 15
@@ -180,9 +174,7 @@ class PosadaConfig:
         need(self.branches in BRANCHES, "branches", f"one of {', '.join(BRANCHES)}")
         need(100 <= self.orb_features <= 100_000, "orb_features", "in 100..100000")
         need(1 <= self.orb_fast_threshold <= 100, "orb_fast_threshold", "in 1..100")
-        need(bool(self.gaps), "match_gaps", "a comma-separated list of frame gaps in 1..100")
         need(0 <= self.min_tri_angle_deg < 90, "min_tri_angle_deg", "in [0, 90)")
-        need(0 < self.match_ratio <= 1, "match_ratio", "in (0, 1]")
         need(self.ransac_px > 0 and self.max_reproj_px > 0, "ransac_px", "> 0 (and max_reproj_px > 0)")
         need(self.min_track >= 2, "min_track", ">= 2")
         need(5 <= self.klt_window_px <= 101, "klt_window_px", "in 5..101")
@@ -210,15 +202,6 @@ class PosadaConfig:
              "in 2..100 and >= dense_min_views >= 2")  # fmt: skip
         need(3 <= self.dense_window_cells <= 51, "dense_window_cells", "in 3..51")
         need(-1 <= self.dense_min_zncc <= 1 and self.dense_min_var >= 0, "dense_min_zncc", "in [-1, 1]")
-
-    @property
-    def gaps(self) -> tuple[int, ...]:
-        """``match_gaps`` parsed (empty when malformed)."""
-        try:
-            g = tuple(sorted({int(v) for v in self.match_gaps.split(",")}))
-        except ValueError:
-            return ()
-        return g if g and all(1 <= v <= 100 for v in g) else ()
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

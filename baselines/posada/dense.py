@@ -15,12 +15,11 @@ sweeping planes at heights rather than depths). Cells whose best correlation is 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import cv2
 import numpy as np
 from hdabench.baselines.posada.config import PosadaConfig
-from hdabench.baselines.posada.terrain3d import grid_to_map
+from hdabench.baselines.posada.terrain3d import grid_to_map, upsample_cells
 from numpy.typing import NDArray
 
 from hdabench.scene import DescentFrame
@@ -108,11 +107,14 @@ def plane_sweep(
         imgs[i] = _norm_frame(frames[i].image, 0.5 * cell_m / gsd_frame if gsd_frame < cell_m else 0.0)
 
     win = cfg.dense_window_cells | 1
+    # camera coordinates of the cells are R [X, Y, Z] + t; only Z changes between candidate
+    # heights, so R [X, Y, 0] + t is computed once per frame
+    flat = {i: np.einsum("ij,jrc->irc", poses[i][0][:, :2], np.stack([X, Y])) + poses[i][1][:, None, None]
+            for i in pick}  # fmt: skip
 
     def ortho(i: int, Z: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
-        Rm, t = poses[i]
         K = frames[i].K
-        pc = np.einsum("ij,jrc->irc", Rm, np.stack([X, Y, Z])) + t[:, None, None]
+        pc = flat[i] + poses[i][0][:, 2][:, None, None] * Z
         u = (K[0, 0] * pc[0] / pc[2] + K[0, 2] - 0.5).astype(np.float32)  # COLMAP to OpenCV pixels
         v = (K[1, 1] * pc[1] / pc[2] + K[1, 2] - 0.5).astype(np.float32)
         h, w = imgs[i].shape
@@ -185,18 +187,6 @@ def plane_sweep(
         z = cv2.medianBlur(np.where(good, z, centre).astype(np.float32), 3).astype(np.float64)
     z32 = np.where(good, z, np.nan).astype(np.float32)
     # back to the scene grid: cell values at cell centres, bilinear between them
-    dem = _upsample(z32, f, shape)
-    score = _upsample(np.where(good, zncc_best, np.nan).astype(np.float32), f, shape)
+    dem = upsample_cells(z32, f, shape)
+    score = upsample_cells(np.where(good, zncc_best, np.nan).astype(np.float32), f, shape)
     return dem, score
-
-
-def _upsample(a: NDArray[np.float32], f: int, shape: tuple[int, ...]) -> NDArray[np.float32]:
-    """Cell grid (centres at f r + (f - 1) / 2) to the scene grid, bilinear; NaN spreads to
-    the cells it touches."""
-    if f == 1:
-        return a[: shape[0], : shape[1]]
-    rr = (np.arange(shape[0]) - (f - 1) / 2.0) / f
-    cc = (np.arange(shape[1]) - (f - 1) / 2.0) / f
-    mr, mc = np.meshgrid(rr.astype(np.float32), cc.astype(np.float32), indexing="ij")
-    out: Any = cv2.remap(a, mc, mr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return np.asarray(out, np.float32)

@@ -5,21 +5,21 @@ fitting, eqs. 2.9-2.14). The thesis runs a generic SfM pipeline (Fig. 2.14) on t
 frames; here the poses are not unknown: the lander's navigation gives every frame's pose
 with errors of about 1 m and 0.05 deg, so the branch is *known-pose* SfM:
 
-1. ORB features per frame (OpenCV; Rublee et al. 2011), as the thesis chose them for their
-   speed on flight hardware. A CLAHE stretch first makes FAST find corners on frames taken
-   at 5 deg sun, where most of the image is a few DN above black.
-2. Matches between every frame and the next ``match_gaps`` frames (Hamming distance, Lowe's
-   ratio test), kept when they agree with a fundamental matrix (OpenCV USAC-MAGSAC).
-3. Tracks: connected components of the match graph (a track seen twice in one frame is
-   dropped); tracks of at least ``min_track`` frames are triangulated with the navigation
-   poses (linear multi-view DLT, Hartley & Zisserman 2004 sec. 12.2).
-4. Bundle adjustment with pycolmap (Ceres) refines points and poses with the intrinsics
-   held; the gauge (position, attitude and scale of the whole block) is then fixed by the
-   similarity that best maps the refined camera centres onto the navigation centres
-   (pycolmap ``estimate_sim3d``), so the cloud is in the scene's map frame with the
-   navigation errors averaged over all frames.
-5. Points with a reprojection error above ``max_reproj_px`` are dropped, then open3d's
-   statistical outlier removal (the thesis' outlier filter before the plane fit, sec. 2.2.8).
+1. ORB keypoints (OpenCV; Rublee et al. 2011), as the thesis chose them for their speed on
+   flight hardware, tracked through the frames by pyramidal Lucas-Kanade against
+   ground-plane-warped frames (:func:`track_features` says why not descriptor matching);
+   each step is checked forward-backward and by a fundamental matrix (USAC-MAGSAC).
+2. Tracks of at least ``min_track`` frames are triangulated with the navigation poses
+   (linear multi-view DLT, Hartley & Zisserman 2004 sec. 12.2).
+3. Bundle adjustment with pycolmap (Ceres) refines poses and points with the intrinsics
+   held, on the ``ba_max_points`` longest tracks; the gauge (position, attitude and scale of
+   the whole block) is then fixed by :func:`align_to_navigation`, so the cloud is in the
+   scene's map frame with the navigation errors averaged over all frames; every track is
+   then triangulated with the adjusted poses. A first, sparse pass finds the ground level
+   the warps of the second need (:func:`reconstruct`).
+4. Points with a reprojection error above ``max_reproj_px`` or rays meeting at less than
+   ``min_tri_angle_deg`` are dropped, then open3d's statistical outlier removal (the
+   thesis' outlier filter before the plane fit, sec. 2.2.8).
 """
 
 from __future__ import annotations
@@ -190,16 +190,21 @@ def track_features(
     return done, n_detected
 
 
+def _by_length(trks: list[Track]) -> list[list[int]]:
+    """Track indices grouped by track length (each group is one batched array operation)."""
+    by_len: dict[int, list[int]] = {}
+    for k, (fr, _) in enumerate(trks):
+        by_len.setdefault(fr.size, []).append(k)
+    return list(by_len.values())
+
+
 def triangulate(
     trks: list[Track],
     projections: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """Linear multi-view triangulation (DLT), batched by track length; N x 3 points."""
     pts = np.zeros((len(trks), 3))
-    by_len: dict[int, list[int]] = {}
-    for k, (fr, _) in enumerate(trks):
-        by_len.setdefault(fr.size, []).append(k)
-    for ks in by_len.values():
+    for ks in _by_length(trks):
         fr = np.array([trks[k][0] for k in ks])  # (m, n)
         uv = np.array([trks[k][1] for k in ks], np.float64)  # (m, n, 2)
         P = projections[fr]  # (m, n, 3, 4)
@@ -218,10 +223,7 @@ def reprojection_px(
 ) -> NDArray[np.float64]:
     """Mean reprojection error (px) of every track's point over its observations."""
     out = np.full(len(trks), np.inf)
-    by_len: dict[int, list[int]] = {}
-    for k, (fr, _) in enumerate(trks):
-        by_len.setdefault(fr.size, []).append(k)
-    for ks in by_len.values():
+    for ks in _by_length(trks):
         fr = np.array([trks[k][0] for k in ks])
         uv = np.array([trks[k][1] for k in ks], np.float64)
         X = np.c_[points[ks], np.ones(len(ks))]  # (m, 4)

@@ -131,13 +131,19 @@ def prior_surface(
     if holes.any():
         _, (ri, ci) = distance_transform_edt(holes, return_indices=True)
         dem = dem[ri, ci]
-    # coarse cell (R, C) is centred on fine pixel (f R + (f - 1) / 2, ...)
+    return upsample_cells(dem.astype(np.float32), f, shape)
+
+
+def upsample_cells(a: NDArray[np.float32], f: int, shape: tuple[int, ...]) -> NDArray[np.float32]:
+    """A grid of f x f-pixel cells (cell (R, C) centred on pixel (f R + (f - 1) / 2, ...)) to
+    the scene grid, bilinear between cell centres; NaN spreads to the pixels it touches."""
+    if f == 1:
+        return a[: shape[0], : shape[1]]
     rr = ((np.arange(shape[0]) - (f - 1) / 2.0) / f).astype(np.float32)
     cc = ((np.arange(shape[1]) - (f - 1) / 2.0) / f).astype(np.float32)
     mr, mc = np.meshgrid(rr, cc, indexing="ij")
-    return np.asarray(
-        cv2.remap(dem.astype(np.float32), mc, mr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    )
+    out = cv2.remap(a, mc, mr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return np.asarray(out, np.float32)
 
 
 @dataclass(frozen=True)
