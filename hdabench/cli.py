@@ -134,6 +134,12 @@ def _build_parser() -> argparse.ArgumentParser:
     e.add_argument(
         "--retry-failed", action="store_true", help="when resuming, run the scenes that failed again"
     )
+    e.add_argument(
+        "--model",
+        metavar="PATH",
+        help="for a method that is fitted (learned): reuse the fitted model of another run (its folder "
+        "or model.pkl) of the same method, parameters and suite instead of fitting again",
+    )
 
     lb = sub.add_parser("leaderboard", parents=[quiet], help="rank evaluated methods")
     lb.add_argument("results", nargs="*", default=["results"], help="result folders")
@@ -346,6 +352,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             progress=progress,
             retry_failed=args.retry_failed,
             lidar=args.lidar,
+            model=args.model,
         )
     finally:
         progress.close()

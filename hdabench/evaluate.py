@@ -38,11 +38,12 @@ import pandas as pd
 from hdabench import __version__
 from hdabench.atomic import atomic_path, write_text_atomic
 from hdabench.errors import InputError
+from hdabench.fitting import fitted_model, other_run_model, recorded_model
 from hdabench.landers import get_lander
 from hdabench.method import MethodOutputError, validate_detection
 from hdabench.metrics import hda_v1, recon_v1
 from hdabench.paths import suite_dir
-from hdabench.registry import LoadedMethod, load_method
+from hdabench.registry import LoadedMethod, import_for_unpickling, load_method
 from hdabench.scene_io import read_scene, read_scene_input
 
 SPLITS = ("train", "val", "test", "all")
@@ -93,6 +94,8 @@ def _worker_init(spec: str, params: dict[str, Any], blob: bytes | None, threads:
     import numba
 
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    if blob is not None:
+        import_for_unpickling(spec)
     _WORKER["method"] = pickle.loads(blob) if blob is not None else load_method(spec, params).method
 
 
@@ -184,11 +187,14 @@ def evaluate(
     lidar: str = DEFAULT_LIDAR,
     progress: Callable[[int, int], None] | None = None,
     retry_failed: bool = False,
+    model: str | Path | None = None,
 ) -> RunResult:
     """Evaluate a method on a suite split; resume an existing run of the same name
     (``retry_failed``: run its failed scenes again instead of keeping their failures).
     On the ``lidar`` track the method gets ``SceneInput.lidar_dem_m``, the truth DEM seen by
-    the lidar profile ``lidar`` (:mod:`hdabench.lidar`), never the truth DEM itself."""
+    the lidar profile ``lidar`` (:mod:`hdabench.lidar`), never the truth DEM itself.
+    A method with ``fit`` is fitted once per run and saved in the run folder
+    (:func:`hdabench.fitting.fitted_model`); ``model`` reuses another run's fitted model."""
     if split not in SPLITS:
         raise InputError(f"unknown split {split!r}; use one of {SPLITS}")
     if track not in TRACKS:
@@ -252,7 +258,12 @@ def evaluate(
         "git": _git_hash(),
         "hdabench_version": __version__,
     }
+    if model is not None and not hasattr(lm.method, "fit"):
+        raise InputError(f"--model: method {lm.name} is not fitted (it has no fit()), so it has no model")
+    if model is not None:  # refused before anything is written
+        other_run_model(Path(model), lm, str(suite_ref.meta["sha256"]))
     done_rows = _check_resume(folder, run_meta)
+    earlier_model = recorded_model(folder)
     if retry_failed:
         retried = [r["scene"] for r in done_rows if r["status"] != "ok"]
         done_rows = [r for r in done_rows if r["status"] == "ok"]
@@ -271,13 +282,14 @@ def evaluate(
 
     blob = None
     if hasattr(lm.method, "fit") and todo:
-        train = [read_scene(suite_ref.folder / "scenes" / s) for s in suite_ref.scene_ids("train")]
-        log(f"fitting {lm.name} on {len(train)} train scenes")
-        lm.method.fit(train)
-        try:
-            blob = pickle.dumps(lm.method)
-        except Exception as err:
-            raise InputError(f"method {lm.name}: a fitted method must be picklable ({err})") from None
+        blob, model_meta = fitted_model(
+            lm, suite_ref, folder, run_meta, model, log, bool(done_rows), earlier_model
+        )
+        run_meta["model"] = model_meta
+        write_text_atomic(
+            folder / "run.json",
+            json.dumps({**run_meta, "date": started, "partial": True, "complete": False}, indent=1),
+        )
 
     def record(row: dict[str, Any]) -> None:
         rows[row["scene"]] = row
@@ -470,12 +482,15 @@ def _mp_context(lidar: bool = False):  # type: ignore[no-untyped-def]
     already used open3d (e.g. built a descent suite before evaluating, in one Python
     session), ``spawn``: a forked child of a process whose open3d thread pools ran crashes
     in open3d (seen as a dead worker on every scene). The same where numba's parallel
-    kernels have run here on its OpenMP layer (GNU OpenMP aborts a forked child), and on
+    kernels have run here on its OpenMP layer (GNU OpenMP aborts a forked child), or
+    scikit-learn is loaded (a method fitted here, whose OpenMP runtime is GNU's), and on
     the lidar track, whose inputs are simulated in this process while workers start."""
     import multiprocessing as mp
     import sys
 
-    forkable = "fork" in mp.get_all_start_methods() and "open3d" not in sys.modules and not lidar
+    forkable = "fork" in mp.get_all_start_methods() and not lidar
+    # open3d's thread pools, and the GNU OpenMP runtime scikit-learn ships (used by a fit here)
+    forkable = forkable and "open3d" not in sys.modules and "sklearn" not in sys.modules
     if forkable and "numba" in sys.modules:
         from numba.np.ufunc import parallel
 

@@ -65,10 +65,24 @@ def _instantiate(obj: Any, where: str, params: dict[str, Any]) -> Any:
     return obj
 
 
-def _from_file(path: Path, attr: str | None) -> Any:
+def _file_module_name(path: Path) -> str:
+    """The module name a method file is imported under: the same in every process (a fitted
+    method pickled in one process is unpickled by name in a worker)."""
+    return "hdabench_user_" + hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:16]
+
+
+def import_for_unpickling(spec: str) -> None:
+    """Import the file a ``file.py[:attr]`` method spec names, under its module name, so a
+    fitted instance of a class defined there can be unpickled here (nothing for other specs)."""
+    path_part = spec.partition(":")[0] if spec.count(":") == 1 else spec
+    if path_part.endswith(".py") and _file_module_name(Path(path_part)) not in sys.modules:
+        _from_file(Path(path_part), None, need_attr=False)
+
+
+def _from_file(path: Path, attr: str | None, need_attr: bool = True) -> Any:
     if not path.is_file():
         raise InputError(f"{path}: no such method file")
-    mod_name = f"hdabench_user_{abs(hash(str(path.resolve())))}"
+    mod_name = _file_module_name(path)
     spec = importlib.util.spec_from_file_location(mod_name, path)
     if spec is None or spec.loader is None:
         raise InputError(f"{path}: cannot be loaded as a Python module")
@@ -79,6 +93,8 @@ def _from_file(path: Path, attr: str | None) -> Any:
     except Exception as err:  # a user's file may fail in any way: name it
         raise InputError(f"{path}: failed to import ({type(err).__name__}: {err})") from None
     name = attr or "method"
+    if not need_attr:
+        return module
     if not hasattr(module, name):
         raise InputError(f"{path}: defines no '{name}' (name the method with {path}:NAME)")
     return getattr(module, name)
@@ -138,7 +154,9 @@ def load_method(spec: str, params: dict[str, Any] | None = None) -> LoadedMethod
     if spec in names:
         obj, name = _from_module(names[spec]), spec
     elif path_part.endswith(".py"):
-        obj, name = _from_file(Path(path_part), attr or None), Path(path_part).stem
+        # two methods of one file never share a results folder: file.py:NAME is "file.NAME"
+        stem = Path(path_part).stem
+        obj, name = _from_file(Path(path_part), attr or None), f"{stem}.{attr}" if attr else stem
         source = Path(path_part)
     elif ":" in spec:
         obj, name = _from_module(spec), spec.split(":")[-1]

@@ -50,6 +50,7 @@ from hdabench.landers import get_lander
 from hdabench.scene import FeatureTable, Scene
 
 FORMAT = "hdabench-tiles-1"
+ROWS_VERSION = 2  # manifest columns; 2 added ``lander`` (a scene cached with 1 is written again)
 LAYERS = ("image", "safe", "valid", "slope_deg", "roughness_m", "shadow", "hazard")
 HAZARD_CLASSES = {0: "safe", 1: "rock", 2: "crater", 3: "slope", 4: "roughness", 5: "shadow", 255: "invalid"}
 FORMATS = ("geotiff", "npz")
@@ -146,7 +147,8 @@ class TileSettings:
     def key(self) -> str:
         return hashlib.sha256(
             json.dumps(
-                {**self.__dict__, "layers": list(self.layers), "format": FORMAT}, sort_keys=True
+                {**self.__dict__, "layers": list(self.layers), "format": FORMAT, "rows": ROWS_VERSION},
+                sort_keys=True,
             ).encode()
         ).hexdigest()
 
@@ -216,7 +218,7 @@ def _scene_rows(
             valid = t.valid[win]
             rows.append({
                 "tile": tid, "scene": scene.id, "split": split, "row": r0, "col": c0, "size": st.size,
-                "gsd_m": scene.gsd_m, "body": scene.body, "terrain": terrain,
+                "gsd_m": scene.gsd_m, "body": scene.body, "terrain": terrain, "lander": scene.lander,
                 "sun_elevation_deg": 90.0 - scene.sun.incidence_deg, "sun_azimuth_deg": scene.sun.azimuth_deg,
                 "safe_fraction": float(t.safe[win][valid].mean()) if valid.any() else 0.0,
                 "n_craters": len(craters), "n_rocks": len(rocks),

@@ -1,0 +1,207 @@
+"""``learned``: a per-pixel landing-safety classifier trained on hdabench's own tiles.
+
+Approach: gradient-boosted decision trees (scikit-learn's ``HistGradientBoostingClassifier``,
+the histogram algorithm of LightGBM, Ke et al. 2017) on multi-scale image features of each
+landing centre (:mod:`.features`). Chosen over a small U-Net because it trains in about a
+minute on 2 CPU cores with no extra dependency (PyTorch is an optional extra here), is
+deterministic for a fixed seed, and needs no GPU to reproduce a leaderboard row.
+
+Training (``fit``, called by the harness with the ``hdabench tiles`` of the suite's train
+split, ``fit_on = "tiles"``): features are computed per tile, and ``samples_per_tile``
+valid landing centres are drawn per tile (fixed seed) at least a footprint radius from the
+tile edge, so the footprint-scale features see real context; the classifier learns the
+truth's ``safe`` layer. A centre is called safe where the predicted P(safe) exceeds
+``c / (1 + c)`` with ``c = false_safe_cost``, the cost of a false "safe" relative to a
+missed safe centre: the decision that minimises the expected cost for a calibrated
+probability (Elkan 2001, "The foundations of cost-sensitive learning"). The safety map is
+P(safe) remapped piecewise-linearly so that this threshold lands on the metrics' 0.5 (a
+monotone map: the ranking, hence the AUC, is that of the probability). P(safe) is
+predicted every ``predict_stride`` pixels and interpolated bilinearly in between (the
+footprint-scale features vary over metres, not pixels).
+
+Sites: the aim points with the highest P(safe landing) under the lander's dispersion on the
+predicted probability (the Gaussian-filtered probability map,
+:func:`hdabench.truth.dispersion.p_safe_map` on the expected safe fraction), excluding
+centres whose footprint leaves the grid, at least 3 dispersion sigmas apart.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import cv2
+import numpy as np
+from hdabench.baselines.learned.features import feature_names, pixel_features
+from numpy.typing import NDArray
+
+from hdabench.errors import InputError
+from hdabench.landers import get_lander
+from hdabench.method import Detection
+from hdabench.scene import SceneInput
+from hdabench.sites import best_score_sites
+from hdabench.truth.dispersion import p_safe_map
+
+
+def safety_from_probability(p: NDArray[np.floating], threshold: float) -> NDArray[np.float32]:
+    """P(safe) remapped so that ``threshold`` becomes 0.5, 0 stays 0 and 1 stays 1."""
+    t = min(max(float(threshold), 1e-6), 1.0 - 1e-6)
+    p = np.clip(np.asarray(p, np.float64), 0.0, 1.0)
+    out = np.where(p < t, 0.5 * p / t, 0.5 + 0.5 * (p - t) / (1.0 - t))
+    return out.astype(np.float32)
+
+
+class Learned:
+    """Gradient-boosted trees on multi-scale image features, trained on hdabench tiles."""
+
+    version = "1"
+    fit_on = "tiles"  # the harness hands fit() a TileDataset of the train split
+    fit_tile_size = 256
+
+    def __init__(
+        self,
+        samples_per_tile: int = 1000,
+        max_iter: int = 200,
+        learning_rate: float = 0.1,
+        max_leaf_nodes: int = 31,
+        false_safe_cost: float = 3.0,
+        predict_stride: int = 2,
+        seed: int = 0,
+    ) -> None:
+        if not (isinstance(samples_per_tile, int) and samples_per_tile >= 10):
+            raise InputError(f"learned: samples_per_tile must be an integer >= 10, got {samples_per_tile!r}")
+        if not (isinstance(max_iter, int) and max_iter >= 1):
+            raise InputError(f"learned: max_iter must be an integer >= 1, got {max_iter!r}")
+        if not (math.isfinite(learning_rate) and 0 < learning_rate <= 1):
+            raise InputError(f"learned: learning_rate must be in (0, 1], got {learning_rate!r}")
+        if not (math.isfinite(false_safe_cost) and false_safe_cost > 0):
+            raise InputError(f"learned: false_safe_cost must be > 0, got {false_safe_cost!r}")
+        if not (isinstance(predict_stride, int) and 1 <= predict_stride <= 8):
+            raise InputError(f"learned: predict_stride must be an integer in 1..8, got {predict_stride!r}")
+        self.samples_per_tile = int(samples_per_tile)
+        self.max_iter = int(max_iter)
+        self.learning_rate = float(learning_rate)
+        self.max_leaf_nodes = int(max_leaf_nodes)
+        self.false_safe_cost = float(false_safe_cost)
+        self.predict_stride = int(predict_stride)
+        self.seed = int(seed)
+        self.params: dict[str, Any] = {
+            "samples_per_tile": self.samples_per_tile,
+            "max_iter": self.max_iter,
+            "learning_rate": self.learning_rate,
+            "max_leaf_nodes": self.max_leaf_nodes,
+            "false_safe_cost": self.false_safe_cost,
+            "predict_stride": self.predict_stride,
+            "seed": self.seed,
+        }
+        self.model: Any = None
+        self.threshold = self.false_safe_cost / (1.0 + self.false_safe_cost)
+        self.fit_report: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ training
+    def _samples(self, tiles: Any) -> tuple[NDArray[np.float32], NDArray[np.bool_], NDArray[np.int64]]:
+        """Features, labels and scene index of the sampled landing centres of every tile."""
+        rng = np.random.default_rng(self.seed)
+        xs, ys, groups = [], [], []
+        scenes: dict[str, int] = {}
+        for i in range(len(tiles)):
+            t = tiles[i]
+            for need in ("image", "safe", "valid"):
+                if need not in t.arrays:
+                    raise InputError(f"learned: tile {t.id} has no {need!r} layer (write tiles with it)")
+            lander = get_lander(str(t.meta.get("lander") or "nova-c"))
+            gsd = float(t.meta["gsd_m"])
+            r_fp = lander.footprint_diameter_m / 2.0
+            sun_el, sun_az = float(t.meta["sun_elevation_deg"]), float(t.meta["sun_azimuth_deg"])
+            feats = pixel_features(t.arrays["image"], gsd, r_fp, sun_el, sun_az)
+            m = math.ceil(r_fp / gsd)
+            valid = t.arrays["valid"].astype(bool)
+            inner = np.zeros_like(valid)
+            h, w = valid.shape
+            inner[m : h - m, m : w - m] = True
+            cand = np.flatnonzero((valid & inner).ravel())
+            if cand.size == 0:
+                continue
+            pick = rng.choice(cand, size=min(self.samples_per_tile, cand.size), replace=False)
+            pick.sort()
+            xs.append(feats.reshape(-1, feats.shape[-1])[pick])
+            ys.append(t.arrays["safe"].astype(bool).ravel()[pick])
+            groups.append(np.full(pick.size, scenes.setdefault(str(t.meta["scene"]), len(scenes)), np.int64))
+        if not xs:
+            raise InputError("learned: no tile of the train split has valid landing centres to learn from")
+        return np.concatenate(xs), np.concatenate(ys), np.concatenate(groups)
+
+    def _classifier(self) -> Any:
+        from sklearn.ensemble import HistGradientBoostingClassifier
+
+        return HistGradientBoostingClassifier(
+            max_iter=self.max_iter,
+            learning_rate=self.learning_rate,
+            max_leaf_nodes=self.max_leaf_nodes,
+            early_stopping=False,
+            random_state=self.seed,
+        )
+
+    def fit(self, tiles: Any) -> None:
+        """Train on a :class:`hdabench.tiles.TileDataset` of the train split (module docstring)."""
+        x, y, g = self._samples(tiles)
+        if len(np.unique(y)) < 2:
+            raise InputError("learned: the train tiles hold only one class (all safe or all unsafe)")
+        self.model = self._classifier().fit(x, y)
+        p = self.model.predict_proba(x)[:, list(self.model.classes_).index(True)]
+        called = p >= self.threshold
+        self.fit_report = {
+            "n_samples": len(y),
+            "n_scenes": int(g.max() + 1),
+            "safe_fraction": float(y.mean()),
+            "threshold": self.threshold,
+            "train_false_safe_rate": float((~y[called]).mean()) if called.any() else 0.0,
+            "train_safe_recall": float(called[y].mean()) if y.any() else 0.0,
+            "features": feature_names(),
+        }
+
+    # ------------------------------------------------------------------ inference
+    def probability(self, scene: SceneInput) -> NDArray[np.float32]:
+        """Predicted P(safe) per landing centre of the scene."""
+        if self.model is None:
+            raise InputError("learned: the model is not trained (the harness calls fit() first)")
+        lander = get_lander(scene.lander)
+        feats = pixel_features(
+            scene.image,
+            scene.gsd_m,
+            lander.footprint_diameter_m / 2.0,
+            90.0 - scene.sun.incidence_deg,
+            scene.sun.azimuth_deg,
+        )
+        st = self.predict_stride
+        sub = feats[::st, ::st]
+        hs, ws, k = sub.shape
+        cls = list(self.model.classes_).index(True)
+        flat = sub.reshape(-1, k)
+        p = np.empty(hs * ws, np.float32)
+        step = 1 << 18
+        for s in range(0, hs * ws, step):
+            p[s : s + step] = self.model.predict_proba(flat[s : s + step])[:, cls]
+        p = p.reshape(hs, ws)
+        if st == 1:
+            return p
+        # sample positions are pixels 0, st, 2 st, ...: map every pixel to that grid
+        h, w = feats.shape[:2]
+        rows = np.minimum(np.arange(h, dtype=np.float32) / st, hs - 1)
+        cols = np.minimum(np.arange(w, dtype=np.float32) / st, ws - 1)
+        mx, my = np.meshgrid(cols, rows)
+        return np.asarray(cv2.remap(p, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), np.float32)
+
+    def __call__(self, scene: SceneInput) -> Detection:
+        lander = get_lander(scene.lander)
+        p = self.probability(scene)
+        m = math.ceil(lander.footprint_diameter_m / 2.0 / scene.gsd_m)
+        inside = np.zeros(p.shape, bool)
+        inside[m : p.shape[0] - m, m : p.shape[1] - m] = True
+        p = np.where(inside, p, 0.0).astype(np.float32)
+        land = p_safe_map(p, scene.gsd_m, lander.dispersion_sigma_m)  # type: ignore[arg-type]
+        score = np.where(inside, land, -np.inf)
+        sep = 3.0 * lander.dispersion_sigma_m / scene.gsd_m
+        return Detection(
+            safety=safety_from_probability(p, self.threshold), sites=best_score_sites(score, 5, sep)
+        )

@@ -1,0 +1,129 @@
+"""The ``learned`` baseline and fitting through the harness (issue 12): trained on the train
+split's tiles, saved with its run, reused instead of refitted, refused when it does not match."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hdabench.baselines.learned.method import safety_from_probability
+
+from hdabench.errors import InputError
+from hdabench.evaluate import evaluate
+
+FAST = {"samples_per_tile": 400, "max_iter": 40}
+
+SPY = '''
+import numpy as np
+from hdabench.method import Detection
+
+
+class Spy:
+    """Records what fit() was given."""
+
+    fit_on = "tiles"
+    fit_tile_size = 128
+
+    def fit(self, tiles):
+        t = tiles[0]
+        self.fit_report = {
+            "splits": sorted(set(tiles.table["split"])),
+            "scenes": sorted(set(tiles.table["scene"])),
+            "n": len(tiles),
+            "layers": sorted(t.arrays),
+            "landers": sorted(set(tiles.table["lander"])),
+        }
+
+    def __call__(self, scene):
+        return Detection(safety=np.ones(scene.shape, np.float32))
+
+
+class Bogus(Spy):
+    fit_on = "pixels"
+'''
+
+
+@pytest.fixture
+def data(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A private data dir, where the harness caches the train tiles."""
+    d = tmp_path / "data"
+    monkeypatch.setenv("HDABENCH_DATA", str(d))
+    return d
+
+
+def test_safety_map_puts_the_cost_threshold_at_one_half() -> None:
+    p = np.linspace(0.0, 1.0, 101)
+    s = safety_from_probability(p, 0.75)
+    assert s[0] == 0.0 and s[-1] == 1.0 and s[75] == pytest.approx(0.5)
+    assert np.all(np.diff(s) > 0)  # monotone: the AUC is the probability's
+    assert ((s >= 0.5) == (p >= 0.75)).all()
+
+
+def test_fit_gets_the_train_tiles_only(eval_suite: Path, tmp_path: Path, data: Path) -> None:
+    spy = tmp_path / "spy.py"
+    spy.write_text(SPY)
+    res = evaluate(f"{spy}:Spy", str(eval_suite), split="test", out=tmp_path / "r", log=lambda m: None)
+    rep = json.loads((res.folder / "run.json").read_text())["model"]
+    suite = json.loads((eval_suite / "suite.json").read_text())
+    train = sorted(s["id"] for s in suite["scenes"] if s["split"] == "train")
+    assert rep["fit_on"] == "tiles" and rep["tile_size"] == 128
+    assert rep["report"]["splits"] == ["train"] and rep["report"]["scenes"] == train
+    assert {"image", "safe", "valid", "hazard"} <= set(rep["report"]["layers"])
+    assert rep["report"]["landers"] == [suite["lander"]]
+    assert Path(rep["tiles"]).parent == data / "tiles"
+    with pytest.raises(InputError, match="fit_on must be one of"):
+        evaluate(f"{spy}:Bogus", str(eval_suite), split="test", out=tmp_path / "r", log=lambda m: None)
+
+
+def test_learned_trains_predicts_and_reuses_its_model(eval_suite: Path, tmp_path: Path, data: Path) -> None:
+    out = tmp_path / "res"
+    logs: list[str] = []
+    first = evaluate("learned", str(eval_suite), "test", out=out, params=FAST, limit=1, log=logs.append)
+    assert any("fitted learned" in m for m in logs)
+    model = first.folder / "model.pkl"
+    rec = json.loads((first.folder / "run.json").read_text())["model"]
+    assert rec["sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
+    assert rec["fit_on"] == "tiles" and rec["n_tiles"] >= 1 and rec["report"]["n_samples"] > 0
+
+    logs.clear()  # resuming the partial run loads the saved model instead of fitting again
+    full = evaluate("learned", str(eval_suite), "test", out=out, params=FAST, log=logs.append)
+    assert any("using this run's fitted model" in m for m in logs)
+    assert not any("fitted learned" in m for m in logs)
+    s = full.summary
+    assert s["n_failed"] == 0 and s["n_scenes"] == 2
+    # it learned something from the train tiles: far above chance on unseen scenes
+    assert s["auc"] > 0.8, s
+
+    # another split reuses the model of the test run
+    logs.clear()
+    val = evaluate(
+        "learned", str(eval_suite), "val", out=out, run="v", params=FAST, model=full.folder, log=logs.append
+    )
+    assert any("using the fitted model of" in m for m in logs) and val.summary["n_failed"] == 0
+    copied = json.loads((val.folder / "run.json").read_text())["model"]
+    assert copied["sha256"] == rec["sha256"]
+    assert (val.folder / "model.pkl").read_bytes() == model.read_bytes()
+
+    with pytest.raises(InputError, match="another method params"):
+        evaluate("learned", str(eval_suite), "val", out=out, run="w", params={**FAST, "seed": 1}, model=model)
+    with pytest.raises(InputError, match="is not fitted"):
+        evaluate("random", str(eval_suite), "val", out=out, run="w", model=full.folder)
+    with pytest.raises(InputError, match=r"no model\.pkl"):
+        evaluate("learned", str(eval_suite), "val", out=out, run="w", params=FAST, model=tmp_path)
+
+    # a model file changed after the run is refused, naming it
+    model.write_bytes(model.read_bytes() + b"x")
+    (first.folder / "scenes.csv").unlink()
+    with pytest.raises(InputError, match=r"model\.pkl: sha256 .* was changed"):
+        evaluate("learned", str(eval_suite), "test", out=out, params=FAST, log=lambda m: None)
+
+
+def test_learned_refuses_bad_parameters() -> None:
+    from hdabench.baselines.learned import Learned
+
+    for bad in ({"samples_per_tile": 3}, {"false_safe_cost": 0.0}, {"predict_stride": 9}, {"max_iter": 0}):
+        with pytest.raises(InputError, match="learned"):
+            Learned(**bad)  # type: ignore[arg-type]
