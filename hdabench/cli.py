@@ -6,6 +6,9 @@ Errors a user can cause print one line, ``hdabench: error: ...``, and exit with 
 from __future__ import annotations
 
 import argparse
+import errno
+import math
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -70,6 +73,22 @@ class _Progress:
             self.bar.close()
 
 
+class _BboxAction(argparse.Action):
+    """``--bbox W S E N`` or ``--bbox=W,S,E,N``: four finite numbers (deg)."""
+
+    def __call__(self, parser: Any, namespace: Any, values: Any, option: Any = None) -> None:
+        parts = [p for v in values for p in str(v).replace(",", " ").split()]
+        try:
+            nums = [float(p) for p in parts]
+        except ValueError:
+            nums = []
+        if len(nums) != 4 or not all(math.isfinite(v) for v in nums):
+            parser.error(
+                f"--bbox needs four finite numbers W S E N (or --bbox=W,S,E,N), got {' '.join(parts)!r}"
+            )
+        setattr(namespace, self.dest, nums)
+
+
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="hdabench", description="Benchmark for planetary landing hazard detection and avoidance."
@@ -97,8 +116,9 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("--step", type=float, default=10.0, help="orientation step for pads (deg)")
     t.add_argument("--tile", type=int, default=1024, help="tile size for windowed processing (px)")
     t.add_argument(
-        "--bbox", type=float, nargs=4, metavar=("W", "S", "E", "N"),
-        help="only this longitude/latitude box of the DEM (deg, east longitudes)",
+        "--bbox", nargs="+", action=_BboxAction, metavar="W S E N",
+        help="only this longitude/latitude box of the DEM (deg, east longitudes in -180..180 or "
+        "0..360; four numbers, or --bbox=W,S,E,N)",
     )  # fmt: skip
     t.add_argument("--out", required=True, help="output GeoTIFF")
 
@@ -126,7 +146,19 @@ def _build_parser() -> argparse.ArgumentParser:
         default="alhat-flash-lidar",
         help="lidar profile of the lidar track (default: alhat-flash-lidar)",
     )
-    e.add_argument("--workers", type=int, default=1, help="parallel method processes")
+    e.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="parallel method processes (0: all CPUs; capped at CPUs and scenes)",
+    )
+    e.add_argument(
+        "--timeout",
+        type=float,
+        default=300.0,
+        metavar="SECONDS",
+        help="a scene whose method runs longer fails with reason 'timeout' (default 300; 0: no limit)",
+    )
     e.add_argument("--out", default="results", help="results root")
     e.add_argument("--run", default="default", help="run name; re-running the same name resumes")
     e.add_argument("--limit", type=int, help="only the first N scenes (marks the run partial)")
@@ -170,8 +202,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "--definition", choices=("pads", "pads-v2", "plane"), default="pads-v2", help="truth definition"
     )
     ig.add_argument(
-        "--bbox", type=float, nargs=4, metavar=("W", "S", "E", "N"),
-        help="only this longitude/latitude box of each product (deg, east longitudes)",
+        "--bbox", nargs="+", action=_BboxAction, metavar="W S E N",
+        help="only this longitude/latitude box of each product (deg, east longitudes in -180..180 or "
+        "0..360; four numbers, or --bbox=W,S,E,N)",
     )  # fmt: skip
     ig.add_argument("--tile", type=int, default=1024, help="tile size (px)")
     ig.add_argument("--overlap", type=int, default=0, help="pixels shared by neighbouring tiles")
@@ -295,7 +328,7 @@ def _cmd_tiles(args: argparse.Namespace) -> int:
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from hdabench.suites import build_suite, cpu_workers
+    from hdabench.suites import build_suite
 
     progress = _Progress(args.quiet, "scene", f"build {args.suite}")
 
@@ -304,7 +337,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
         folder = build_suite(
             args.suite,
             args.out,
-            args.workers or cpu_workers(),
+            args.workers,
             args.seed,
             log=progress.log,
             progress=progress,
@@ -353,6 +386,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             retry_failed=args.retry_failed,
             lidar=args.lidar,
             model=args.model,
+            timeout_s=args.timeout,
         )
     finally:
         progress.close()
@@ -558,17 +592,73 @@ _COMMANDS = {
 }
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like KeyboardInterrupt is for SIGINT."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
+MAX_MESSAGE = 400  # characters of an error message (a parser may quote a whole file)
+_WRITE_ERRNOS = {errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM}
+
+
+def _one_line(text: str) -> str:
+    text = " ".join(str(text).split())
+    if len(text) > MAX_MESSAGE:
+        text = f"{text[:MAX_MESSAGE]}... ({len(text) - MAX_MESSAGE} more characters)"
+    return text
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    """Run the CLI with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    Errors are one line on stderr with exit 2; SIGINT exits 130 and SIGTERM 143, saying how
+    to resume (work already finished is kept); a closed stdout (``| head``) ends quietly."""
+    import signal
+    import threading
+    import warnings
+
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    resume = "the work finished so far is kept; run the same command again to resume"
     try:
-        args = _build_parser().parse_args(argv)
-        return _COMMANDS[args.command](args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # numpy's on NaN-laden products
+            args = _build_parser().parse_args(argv)
+            return _COMMANDS[args.command](args)
     except HdabenchError as err:
-        print(f"hdabench: error: {err}", file=sys.stderr)
+        print(f"hdabench: error: {_one_line(str(err))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("hdabench: interrupted", file=sys.stderr)
+        print(f"hdabench: interrupted (SIGINT): {resume}", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"hdabench: terminated (SIGTERM): {resume}", file=sys.stderr)
+        return 143
+    except BrokenPipeError:
+        # the reader went away (hdabench info ... | head): nothing more to say, nowhere to say it
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
+    except (PermissionError, NotADirectoryError, FileExistsError, IsADirectoryError, OSError) as err:
+        if not isinstance(
+            err, (PermissionError, NotADirectoryError, FileExistsError, IsADirectoryError)
+        ) and (err.errno not in _WRITE_ERRNOS):
+            raise
+        where = err.filename or "the output"
+        what = {
+            NotADirectoryError: "a part of the path is a file, not a folder",
+            FileExistsError: "a file is in the way",
+            IsADirectoryError: "a folder is in the way",
+        }.get(type(err), err.strerror or type(err).__name__)
+        print(f"hdabench: error: cannot write {where}: {what} (choose another --out)", file=sys.stderr)
+        return 2
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
 
 
 def entry_point() -> None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import math
 import os
 import pickle
 import platform
@@ -25,8 +26,6 @@ import subprocess
 import time
 import traceback
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from importlib import metadata
 from multiprocessing import get_context
@@ -37,18 +36,21 @@ import pandas as pd
 
 from hdabench import __version__
 from hdabench.atomic import atomic_path, write_text_atomic
-from hdabench.errors import InputError
+from hdabench.errors import InputError, did_you_mean
 from hdabench.fitting import fitted_model, other_run_model, recorded_model
 from hdabench.landers import get_lander
 from hdabench.method import MethodOutputError, validate_detection
 from hdabench.metrics import hda_v1, recon_v1
 from hdabench.paths import suite_dir
+from hdabench.procs import FolderLock, cpu_count, resolve_workers
 from hdabench.registry import LoadedMethod, import_for_unpickling, load_method
 from hdabench.scene_io import read_scene, read_scene_input
+from hdabench.workpool import WorkerPool
 
 SPLITS = ("train", "val", "test", "all")
 TRACKS = ("2d", "sequence", "lidar")
 DEFAULT_LIDAR = "alhat-flash-lidar"
+DEFAULT_TIMEOUT_S = 300.0  # per scene; recorded in run.json ("harness")
 RECON_TRACKS = ("sequence",)  # tracks scored with recon-v1 as well as hda-v1
 _PACKAGES = ("numpy", "scipy", "rasterio", "opencv-python-headless", "numba", "scikit-image", "pandas")
 
@@ -74,7 +76,7 @@ def open_suite(ref: str) -> SuiteRef:
     folder = p if (p / "suite.json").exists() else suite_dir(ref)
     meta_path = folder / "suite.json"
     if not meta_path.exists():
-        raise InputError(f"suite {ref!r} is not built (no {meta_path}); run: hdabench build {ref}")
+        raise InputError(_no_suite(ref, meta_path))
     try:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
@@ -84,6 +86,27 @@ def open_suite(ref: str) -> SuiteRef:
             f"suite {ref!r} in {folder} is incomplete; finish it with: hdabench build {meta.get('name')}"
         )
     return SuiteRef(meta["name"], folder, meta)
+
+
+def _no_suite(ref: str, meta_path: Path) -> str:
+    """Why ``ref`` names no suite, and what to run: build a known suite, ingest into a
+    folder, or one of the names that are known or built here."""
+    from hdabench.paths import data_dir
+    from hdabench.suites import SUITES
+
+    if ref in SUITES:
+        return f"suite {ref!r} is not built (no {meta_path}); run: hdabench build {ref}"
+    built = sorted(p.parent.name for p in (data_dir() / "suites").glob("*/suite.json"))
+    names = sorted(set(SUITES) | set(built))
+    if "/" in ref or Path(ref).exists():
+        return (
+            f"{ref}: no suite.json there; build a suite (hdabench build NAME --out {ref}) or ingest "
+            f"products into it (hdabench ingest PRODUCT... --out {ref})"
+        )
+    return (
+        f"unknown suite {ref!r}{did_you_mean(ref, names)}; build one with hdabench build NAME, "
+        "or give the folder of an ingested suite"
+    )
 
 
 # ---------------------------------------------------------------- worker side
@@ -105,7 +128,7 @@ def _worker_run(scene: Any) -> tuple[str, Any, float]:
     t0 = time.perf_counter()
     try:
         out = method(scene)
-    except Exception as err:  # the method's own failure, reported per scene
+    except BaseException as err:  # its own failure, sys.exit() and KeyboardInterrupt too: per scene
         dt = time.perf_counter() - t0
         tb = traceback.extract_tb(err.__traceback__)
         where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
@@ -188,19 +211,24 @@ def evaluate(
     progress: Callable[[int, int], None] | None = None,
     retry_failed: bool = False,
     model: str | Path | None = None,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
 ) -> RunResult:
     """Evaluate a method on a suite split; resume an existing run of the same name
     (``retry_failed``: run its failed scenes again instead of keeping their failures).
     On the ``lidar`` track the method gets ``SceneInput.lidar_dem_m``, the truth DEM seen by
     the lidar profile ``lidar`` (:mod:`hdabench.lidar`), never the truth DEM itself.
     A method with ``fit`` is fitted once per run and saved in the run folder
-    (:func:`hdabench.fitting.fitted_model`); ``model`` reuses another run's fitted model."""
+    (:func:`hdabench.fitting.fitted_model`); ``model`` reuses another run's fitted model.
+    ``workers``: 0 = all CPUs, capped at the CPUs and the scenes to run. ``timeout_s``: a
+    scene whose method runs longer fails with reason ``timeout`` (0 = no limit). Only one
+    process at a time may write a run folder (:class:`~hdabench.procs.FolderLock`)."""
     if split not in SPLITS:
         raise InputError(f"unknown split {split!r}; use one of {SPLITS}")
     if track not in TRACKS:
         raise InputError(f"track {track!r} is not available yet (available: {', '.join(TRACKS)})")
-    if workers < 1:
-        raise InputError(f"--workers must be >= 1, got {workers}")
+    resolve_workers(workers, 1)  # refuses a bad count before anything runs
+    if not (isinstance(timeout_s, (int, float)) and math.isfinite(timeout_s) and timeout_s >= 0):
+        raise InputError(f"--timeout must be a number of seconds >= 0 (0: none), got {timeout_s!r}")
     if limit is not None and limit < 1:
         raise InputError(f"--limit must be >= 1, got {limit}")
     suite_ref = open_suite(suite)
@@ -254,6 +282,7 @@ def evaluate(
             "metrics_mc": cfg.hda.mc_seed,
             "method": lm.params.get("seed"),
         },
+        "harness": {"timeout_s": float(timeout_s) or None},
         "packages": _versions(),
         "git": _git_hash(),
         "hdabench_version": __version__,
@@ -262,58 +291,61 @@ def evaluate(
         raise InputError(f"--model: method {lm.name} is not fitted (it has no fit()), so it has no model")
     if model is not None:  # refused before anything is written
         other_run_model(Path(model), lm, str(suite_ref.meta["sha256"]))
-    done_rows = _check_resume(folder, run_meta)
-    earlier_model = recorded_model(folder)
-    if retry_failed:
-        retried = [r["scene"] for r in done_rows if r["status"] != "ok"]
-        done_rows = [r for r in done_rows if r["status"] == "ok"]
-        if retried:
-            log(f"retrying {len(retried)} failed scene(s) of run {run!r}")
-    folder.mkdir(parents=True, exist_ok=True)
-    started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    write_text_atomic(
-        folder / "run.json",
-        json.dumps({**run_meta, "date": started, "partial": True, "complete": False}, indent=1),
-    )
-    rows = {r["scene"]: r for r in done_rows}
-    todo = [sid for sid in ids if sid not in rows]
-    if progress:
-        progress(len(ids) - len(todo), len(ids))
-
-    blob = None
-    if hasattr(lm.method, "fit") and todo:
-        blob, model_meta = fitted_model(
-            lm, suite_ref, folder, run_meta, model, log, bool(done_rows), earlier_model
-        )
-        run_meta["model"] = model_meta
+    with FolderLock(folder, "run"):
+        done_rows = _check_resume(folder, run_meta)
+        earlier_model = recorded_model(folder)
+        if retry_failed:
+            retried = [r["scene"] for r in done_rows if r["status"] != "ok"]
+            done_rows = [r for r in done_rows if r["status"] == "ok"]
+            if retried:
+                log(f"retrying {len(retried)} failed scene(s) of run {run!r}")
+        folder.mkdir(parents=True, exist_ok=True)
+        started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
         write_text_atomic(
             folder / "run.json",
             json.dumps({**run_meta, "date": started, "partial": True, "complete": False}, indent=1),
         )
-
-    def record(row: dict[str, Any]) -> None:
-        rows[row["scene"]] = row
-        _write_table(folder, [rows[s] for s in ids if s in rows])
+        rows = {r["scene"]: r for r in done_rows}
+        todo = [sid for sid in ids if sid not in rows]
         if progress:
-            progress(len(rows), len(ids))
+            progress(len(ids) - len(todo), len(ids))
+        n_workers = resolve_workers(workers, len(todo), log)
 
-    _run_scenes(
-        todo, suite_ref, lm, blob, workers, cfg, record, log, track, lidar if track == "lidar" else None
-    )
+        blob = None
+        if hasattr(lm.method, "fit") and todo:
+            blob, model_meta = fitted_model(
+                lm, suite_ref, folder, run_meta, model, log, bool(done_rows), earlier_model
+            )
+            run_meta["model"] = model_meta
+            write_text_atomic(
+                folder / "run.json",
+                json.dumps({**run_meta, "date": started, "partial": True, "complete": False}, indent=1),
+            )
 
-    table = pd.DataFrame([rows[s] for s in ids])
-    summary = _summary(table, run_meta, len(ids))
-    summary["partial"] = partial
-    write_text_atomic(folder / "summary.json", json.dumps(summary, indent=1))
-    finished = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    write_text_atomic(
-        folder / "run.json",
-        json.dumps(
-            {**run_meta, "date": started, "finished": finished, "partial": partial, "complete": True},
-            indent=1,
-        ),
-    )
-    return RunResult(folder, summary, table)
+        def record(row: dict[str, Any]) -> None:
+            rows[row["scene"]] = row
+            _write_table(folder, [rows[s] for s in ids if s in rows])
+            if progress:
+                progress(len(rows), len(ids))
+
+        _run_scenes(
+            todo, suite_ref, lm, blob, n_workers, cfg, record, log, track,
+            lidar if track == "lidar" else None, timeout_s or None,
+        )  # fmt: skip
+
+        table = pd.DataFrame([rows[s] for s in ids])
+        summary = _summary(table, run_meta, len(ids))
+        summary["partial"] = partial
+        write_text_atomic(folder / "summary.json", json.dumps(summary, indent=1))
+        finished = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+        write_text_atomic(
+            folder / "run.json",
+            json.dumps(
+                {**run_meta, "date": started, "finished": finished, "partial": partial, "complete": True},
+                indent=1,
+            ),
+        )
+        return RunResult(folder, summary, table)
 
 
 def _check_resume(folder: Path, run_meta: dict[str, Any]) -> list[dict[str, Any]]:
@@ -358,7 +390,7 @@ def _check_resume(folder: Path, run_meta: dict[str, Any]) -> list[dict[str, Any]
 
 def _write_table(folder: Path, rows: list[dict[str, Any]]) -> None:
     with atomic_path(folder / "scenes.csv") as tmp:
-        pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.10g")
+        pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.17g")  # exact on reading back
 
 
 def _summary(table: pd.DataFrame, run_meta: dict[str, Any], n: int) -> dict[str, Any]:
@@ -454,25 +486,30 @@ def _load_input(
 
 
 def _run_scenes(
-    todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, log, track="2d", lidar=None
+    todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, log, track="2d", lidar=None, timeout_s=None
 ) -> None:  # type: ignore[no-untyped-def]
-    """Run ``todo`` scenes, ``workers`` at a time, isolating crashes to the scene that caused them."""
-    queue = list(todo)
-    suspects: list[str] = []
-    while queue or suspects:
-        if suspects:  # after a crash: run each affected scene alone to find the culprit
-            batch, n_workers = [suspects.pop(0)], 1
-        else:
-            batch, queue, n_workers = queue, [], workers
-        crashed = _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track, lidar)
-        if crashed:
-            if len(batch) == 1:
-                record(
-                    _score(batch[0], suite_ref, "error", "method crashed: its worker process died", 0.0, cfg)
-                )
-                log(f"scene {batch[0]}: method crashed (worker process died)")
-            else:
-                suspects.extend(crashed)
+    """Run ``todo`` scenes on ``workers`` processes (:class:`~hdabench.workpool.WorkerPool`):
+    a crash, a time-out or an answer that cannot be sent back fails only its scene."""
+    threads = max(1, cpu_count() // workers)
+    pool = WorkerPool(
+        workers,
+        _mp_context(lidar is not None),
+        _worker_init,
+        (lm.spec, lm.user_params, blob, threads),
+        _worker_run,
+        timeout_s,
+    )
+
+    def jobs() -> Any:
+        for sid in todo:
+            yield sid, _load_input(suite_ref, sid, lm.needs_truth, track, lidar)
+
+    def done(sid: str, status: str, payload: Any, t: float) -> None:
+        if status in ("crashed", "timeout"):
+            log(f"scene {sid}: {payload}")
+        record(_score(sid, suite_ref, "ok" if status == "ok" else "error", payload, t, cfg))
+
+    pool.run(jobs(), done)
 
 
 def _mp_context(lidar: bool = False):  # type: ignore[no-untyped-def]
@@ -497,42 +534,6 @@ def _mp_context(lidar: bool = False):  # type: ignore[no-untyped-def]
         forkable = not getattr(parallel, "_is_initialized", False)
     method = os.environ.get("HDABENCH_MP_START") or ("fork" if forkable else "spawn")
     return get_context(method)
-
-
-def _run_pool(batch, suite_ref, lm, blob, n_workers, cfg, record, track="2d", lidar=None) -> list[str]:  # type: ignore[no-untyped-def]
-    """Run a batch in one pool; return the scenes left unfinished if the pool broke."""
-    ctx = _mp_context(lidar is not None)
-    pending: dict[Future[Any], str] = {}
-    it = iter(batch)
-    nxt: tuple[str, Any] | None = None
-
-    def prefetch() -> tuple[str, Any] | None:
-        sid = next(it, None)
-        return None if sid is None else (sid, _load_input(suite_ref, sid, lm.needs_truth, track, lidar))
-
-    threads = max(1, len(os.sched_getaffinity(0)) // n_workers)
-    with ProcessPoolExecutor(
-        n_workers, mp_context=ctx, initializer=_worker_init, initargs=(lm.spec, lm.user_params, blob, threads)
-    ) as pool:
-        nxt = prefetch()
-        try:
-            while nxt is not None or pending:
-                while nxt is not None and len(pending) < n_workers + 1:
-                    sid, scene = nxt
-                    pending[pool.submit(_worker_run, scene)] = sid
-                    nxt = prefetch()  # load the next scene while the workers run
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    status, payload, t = fut.result()  # raises BrokenProcessPool if a worker died
-                    sid = pending.pop(fut)
-                    record(_score(sid, suite_ref, status, payload, t, cfg))
-        except BrokenProcessPool:
-            left = list(pending.values())
-            if nxt is not None:
-                left.append(nxt[0])
-            left.extend(it)
-            return left
-    return []
 
 
 def format_summary(summary: dict[str, Any]) -> str:

@@ -52,11 +52,55 @@ def registered() -> dict[str, str]:
     return {ep.name: ep.value for ep in entry_points(group=GROUP)}
 
 
+def _typed(where: str, name: str, value: Any, default: Any) -> Any:
+    """``value`` as the type of the parameter's declared default (bool, int, float, str)."""
+    if default is inspect.Parameter.empty or default is None:
+        return value
+    bad = f"{where}: parameter {name} must be {{}} (its default is {default!r}), got {value!r}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise InputError(bad.format("true or false"))
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(bad.format("an integer"))
+        if isinstance(value, float) and not value.is_integer():
+            raise InputError(bad.format("an integer"))
+        return int(value)
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(bad.format("a number"))
+        return float(value)
+    if isinstance(default, str) and not isinstance(value, str):
+        raise InputError(bad.format("text"))
+    return value
+
+
+def check_params(obj: Any, where: str, params: dict[str, Any]) -> dict[str, Any]:
+    """The user's parameters checked against the method class's ``__init__``: known names
+    ("did you mean"), and values of the type of each declared default."""
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):
+        return dict(params)
+    ps = sig.parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in ps.values()):
+        return dict(params)
+    names = [n for n, p in ps.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    out = {}
+    for name, value in params.items():
+        if name not in names:
+            raise InputError(f"{where}: unknown parameter {name!r}{did_you_mean(name, names)}")
+        out[name] = _typed(where, name, value, ps[name].default)
+    return out
+
+
 def _instantiate(obj: Any, where: str, params: dict[str, Any]) -> Any:
     if inspect.isclass(obj):
+        params = check_params(obj, where, params)
         try:
             return obj(**params)
-        except TypeError as err:
+        except (TypeError, ValueError) as err:
             raise InputError(f"{where}: cannot create the method with parameters {params}: {err}") from None
     if params:
         raise InputError(f"{where}: is a function; --param needs a method class that accepts parameters")
@@ -163,6 +207,8 @@ def load_method(spec: str, params: dict[str, Any] | None = None) -> LoadedMethod
         source = _module_source(obj)
     else:
         raise InputError(f"unknown method {spec!r}{did_you_mean(spec, list(names))}")
+    if inspect.isclass(obj):
+        params = check_params(obj, spec, params)
     method = _instantiate(obj, spec, params)
     needs_truth = bool(getattr(method, "needs_truth", False))
     if needs_truth and spec != TRUTH_METHOD:
@@ -176,7 +222,7 @@ def load_method(spec: str, params: dict[str, Any] | None = None) -> LoadedMethod
         spec=spec,
         method=method,
         version=str(getattr(method, "version", getattr(obj, "version", "0"))),
-        params={**_own_params(method, spec), **params},
+        params={**params, **_own_params(method, spec)},  # what the method says it uses wins
         needs_truth=needs_truth,
         description=doc[0] if doc else "",
         user_params=params,

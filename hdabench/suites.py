@@ -23,6 +23,7 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import HdabenchError, InputError, did_you_mean
 from hdabench.paths import suite_dir
+from hdabench.procs import FolderLock, resolve_workers
 from hdabench.render.trajectory import GlideApproach
 from hdabench.scene_io import read_scene
 from hdabench.synth.craters import CraterPopulation
@@ -251,8 +252,12 @@ def _build_one(spec: SceneSpec | DescentSpec, scenes_dir: str) -> str:
     return spec.scene_id
 
 
-def _init_worker() -> None:
+def _init_worker(parent: int | None = None) -> None:
     import numba
+
+    from hdabench.procs import die_with_parent
+
+    die_with_parent(parent)  # a killed build leaves no worker writing scenes
 
     numba.set_num_threads(1)  # processes give the parallelism; no oversubscription
 
@@ -274,6 +279,9 @@ def build_suite(
 ) -> Path:
     """Build (or resume) suite ``name`` into ``out`` (default: the data dir); return its folder.
 
+    ``workers``: 0 = all CPUs, capped at the CPUs and the scenes to build. One process at a
+    time builds a folder (:class:`~hdabench.procs.FolderLock`); workers die with it.
+
     ``frames`` changes the descent frames per scene of a sequence suite (its folder in the
     data dir is then ``NAME-framesN``). ``_override`` replaces SuiteDef fields (tests build
     small variants with it).
@@ -289,67 +297,70 @@ def build_suite(
             raise InputError(f"--frames must be in 2..50, got {frames}")
         d = replace(d, frames=frames)
         suffix = f"-frames{frames}"
-    if workers < 1:
-        raise InputError(f"--workers must be >= 1, got {workers}")
+    resolve_workers(workers, 1)  # refuses a bad count before anything is written
     s = d.seed if seed is None else seed
     folder = (
         Path(out) if out is not None else suite_dir((name if seed is None else f"{name}-seed{s}") + suffix)
     )
     header = _suite_header(d, s)
     _check_out_dir(folder, header)
-    scenes_dir = folder / "scenes"
-    scenes_dir.mkdir(parents=True, exist_ok=True)
-    specs = d.specs(s)
-    write_text_atomic(folder / "suite.json", json.dumps({**header, "complete": False}, indent=1))
+    with FolderLock(folder, "suite"):  # one builder per suite folder
+        scenes_dir = folder / "scenes"
+        scenes_dir.mkdir(parents=True, exist_ok=True)
+        specs = d.specs(s)
+        write_text_atomic(folder / "suite.json", json.dumps({**header, "complete": False}, indent=1))
 
-    todo = []
-    for spec, _ in specs:
-        reason = _scene_ok(scenes_dir / spec.scene_id, spec)
-        if reason is None:
-            continue
-        if reason != "missing":
-            log(f"rebuilding scene {spec.scene_id}: {reason}")
-        todo.append(spec)
-    done = len(specs) - len(todo)
-    if progress:
-        progress(done, len(specs))
-    if todo:
-        if workers == 1:
-            for spec in todo:
-                _build_one(spec, str(scenes_dir))
-                done += 1
-                if progress:
-                    progress(done, len(specs))
-        else:
-            ctx = get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as pool:
-                futures = [pool.submit(_build_one, spec, str(scenes_dir)) for spec in todo]
-                for fut in as_completed(futures):
-                    fut.result()
+        todo = []
+        for spec, _ in specs:
+            reason = _scene_ok(scenes_dir / spec.scene_id, spec)
+            if reason is None:
+                continue
+            if reason != "missing":
+                log(f"rebuilding scene {spec.scene_id}: {reason}")
+            todo.append(spec)
+        done = len(specs) - len(todo)
+        if progress:
+            progress(done, len(specs))
+        if todo:
+            n_workers = resolve_workers(workers, len(todo), log)
+            if n_workers == 1:
+                for spec in todo:
+                    _build_one(spec, str(scenes_dir))
                     done += 1
                     if progress:
                         progress(done, len(specs))
+            else:
+                ctx = get_context("spawn")
+                with ProcessPoolExecutor(
+                    n_workers, mp_context=ctx, initializer=_init_worker, initargs=(os.getpid(),)
+                ) as pool:
+                    futures = [pool.submit(_build_one, spec, str(scenes_dir)) for spec in todo]
+                    for fut in as_completed(futures):
+                        fut.result()
+                        done += 1
+                        if progress:
+                            progress(done, len(specs))
 
-    entries = []
-    built = {spec.scene_id for spec in todo}
-    for spec, split in specs:
-        sd = scenes_dir / spec.scene_id
-        reason = _scene_ok(sd, spec) if spec.scene_id in built else None  # others verified above
-        if reason is not None:
-            raise HdabenchError(f"scene {spec.scene_id} failed verification after building: {reason}")
-        base = spec.scene if isinstance(spec, DescentSpec) else spec
-        entries.append({
-            "id": spec.scene_id,
-            "split": split,
-            "terrain": base.terrain.name,
-            "sun_elevation_deg": base.sun_elevation_deg,
-            "scene_sha256": scene_hash(sd),
-        })  # fmt: skip
-    splits = {k: [e["id"] for e in entries if e["split"] == k] for k in ("train", "val", "test")}
-    digest = hashlib.sha256("".join(str(e["scene_sha256"]) for e in entries).encode()).hexdigest()
-    meta = {**header, "complete": True, "scenes": entries, "splits": splits, "sha256": digest}
-    write_text_atomic(folder / "suite.json", json.dumps(meta, indent=1))
-    return folder
+        entries = []
+        built = {spec.scene_id for spec in todo}
+        for spec, split in specs:
+            sd = scenes_dir / spec.scene_id
+            reason = _scene_ok(sd, spec) if spec.scene_id in built else None  # others verified above
+            if reason is not None:
+                raise HdabenchError(f"scene {spec.scene_id} failed verification after building: {reason}")
+            base = spec.scene if isinstance(spec, DescentSpec) else spec
+            entries.append({
+                "id": spec.scene_id,
+                "split": split,
+                "terrain": base.terrain.name,
+                "sun_elevation_deg": base.sun_elevation_deg,
+                "scene_sha256": scene_hash(sd),
+            })  # fmt: skip
+        splits = {k: [e["id"] for e in entries if e["split"] == k] for k in ("train", "val", "test")}
+        digest = hashlib.sha256("".join(str(e["scene_sha256"]) for e in entries).encode()).hexdigest()
+        meta = {**header, "complete": True, "scenes": entries, "splits": splits, "sha256": digest}
+        write_text_atomic(folder / "suite.json", json.dumps(meta, indent=1))
+        return folder
 
 
 def find_scene(ref: str) -> Path:
@@ -370,4 +381,6 @@ def find_scene(ref: str) -> Path:
 
 def cpu_workers() -> int:
     """Default worker count: the CPUs this process may use."""
-    return max(1, len(os.sched_getaffinity(0)))
+    from hdabench.procs import cpu_count
+
+    return cpu_count()

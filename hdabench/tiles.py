@@ -47,6 +47,7 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import InputError
 from hdabench.landers import get_lander
+from hdabench.procs import FolderLock, die_with_parent, resolve_workers
 from hdabench.scene import FeatureTable, Scene
 
 FORMAT = "hdabench-tiles-1"
@@ -267,8 +268,7 @@ def write_tiles(
     bad = [n for n in layers if n not in LAYERS]
     if bad or not layers:
         raise InputError(f"unknown layer(s) {', '.join(bad) or '(none given)'}; known: {', '.join(LAYERS)}")
-    if workers < 0:
-        raise InputError(f"--workers must be >= 0, got {workers}")
+    resolve_workers(workers, 1)
     ref = open_suite(suite)
     ids = ref.scene_ids(split)
     if not ids:
@@ -288,44 +288,45 @@ def write_tiles(
         (ref.folder / "scenes" / sid, out, entry[sid]["split"], str(entry[sid].get("terrain", "")), st)
         for sid in ids
     ]
-    (out / "scenes").mkdir(parents=True, exist_ok=True)
-    n_workers = min(len(jobs), workers or len(os.sched_getaffinity(0)))
-    rows_by: dict[str, list[dict[str, Any]]] = {}
-    reused = 0
-    if progress:
-        progress(0, len(jobs))
-    if n_workers <= 1:
-        for job in jobs:
-            rows_by[job[0].name], was = _scene_rows(*job)
-            reused += was
-            if progress:
-                progress(len(rows_by), len(jobs))
-    else:
-        with ProcessPoolExecutor(n_workers) as pool:
-            futs = {pool.submit(_scene_rows, *job): job[0].name for job in jobs}
-            for fut in futs:
-                rows_by[futs[fut]], was = fut.result()
+    with FolderLock(out, "tiles folder"):  # one writer at a time
+        (out / "scenes").mkdir(parents=True, exist_ok=True)
+        n_workers = resolve_workers(workers, len(jobs))
+        rows_by: dict[str, list[dict[str, Any]]] = {}
+        reused = 0
+        if progress:
+            progress(0, len(jobs))
+        if n_workers <= 1:
+            for job in jobs:
+                rows_by[job[0].name], was = _scene_rows(*job)
                 reused += was
                 if progress:
                     progress(len(rows_by), len(jobs))
-    rows = [r for sid in ids for r in rows_by[sid]]
-    if not rows:
-        raise InputError(f"no scene of {ref.name} [{split}] holds a whole {size} px tile")
-    table = pd.DataFrame(rows)
-    from hdabench.atomic import atomic_path
+        else:
+            with ProcessPoolExecutor(n_workers, initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
+                futs = {pool.submit(_scene_rows, *job): job[0].name for job in jobs}
+                for fut in futs:
+                    rows_by[futs[fut]], was = fut.result()
+                    reused += was
+                    if progress:
+                        progress(len(rows_by), len(jobs))
+        rows = [r for sid in ids for r in rows_by[sid]]
+        if not rows:
+            raise InputError(f"no scene of {ref.name} [{split}] holds a whole {size} px tile")
+        table = pd.DataFrame(rows)
+        from hdabench.atomic import atomic_path
 
-    with atomic_path(out / "manifest.parquet") as tmp:
-        table.to_parquet(tmp, index=False)
-    with atomic_path(out / "manifest.csv") as tmp:
-        table.to_csv(tmp, index=False, float_format="%.17g")
-    digest = hashlib.sha256("".join(r["sha256"] for r in rows).encode()).hexdigest()
-    write_text_atomic(head, json.dumps({
-        "format": FORMAT, "hdabench_version": __version__, "suite": ref.name,
-        "suite_sha256": ref.meta["sha256"], "split": split, "size": size, "stride": stride,
-        "tile_format": fmt, "layers": list(layers), "n_tiles": len(rows), "sha256": digest,
-        "hazard_classes": {str(k): v for k, v in HAZARD_CLASSES.items()},
-    }, indent=1))  # fmt: skip
-    return TilesReport(out, len(rows), len(ids), reused)
+        with atomic_path(out / "manifest.parquet") as tmp:
+            table.to_parquet(tmp, index=False)
+        with atomic_path(out / "manifest.csv") as tmp:
+            table.to_csv(tmp, index=False, float_format="%.17g")
+        digest = hashlib.sha256("".join(r["sha256"] for r in rows).encode()).hexdigest()
+        write_text_atomic(head, json.dumps({
+            "format": FORMAT, "hdabench_version": __version__, "suite": ref.name,
+            "suite_sha256": ref.meta["sha256"], "split": split, "size": size, "stride": stride,
+            "tile_format": fmt, "layers": list(layers), "n_tiles": len(rows), "sha256": digest,
+            "hazard_classes": {str(k): v for k, v in HAZARD_CLASSES.items()},
+        }, indent=1))  # fmt: skip
+        return TilesReport(out, len(rows), len(ids), reused)
 
 
 @dataclass

@@ -25,6 +25,7 @@ from hdabench.loaders.tiling import (
     Grid,
     Region,
     bbox_region,
+    bbox_regions,
     full_region,
     product_grid,
     scale_distortion,
@@ -51,6 +52,12 @@ class DemSource:
     grid: Grid
     region: Region
     scale_error: float
+    more_regions: tuple[Region, ...] = ()  # a --bbox split at a global map's seam (ingest)
+
+    @property
+    def regions(self) -> tuple[Region, ...]:
+        """Every region to use: ``region``, then the rest of a box split at the seam."""
+        return (self.region, *self.more_regions)
 
     def close(self) -> None:
         self.src.close()
@@ -77,10 +84,12 @@ def open_dem(
     gsd_m: float | None = None,
     bbox: tuple[float, float, float, float] | None = None,
     kind: str | None = "dem",
+    split_at_seam: bool = False,
 ) -> DemSource:
     """Open a product through the loaders. ``gsd_m`` (m) replaces the grid's spacing (a product
     without a metric CRS); ``bbox`` (west, south, east, north; deg) selects a region;
-    ``kind="dem"`` refuses a product whose label says it is an image."""
+    ``kind="dem"`` refuses a product whose label says it is an image. A box crossing a
+    global map's seam is refused, or with ``split_at_seam`` given as two regions."""
     if gsd_m is not None and not (math.isfinite(gsd_m) and gsd_m > 0):
         raise InputError(f"--gsd must be a positive number of metres, got {gsd_m}")
     src, info, phys = open_product(path)
@@ -91,12 +100,15 @@ def open_dem(
             # heights (a GeoTIFF DEM of any name) is taken as the user says
             raise InputError(f"{path}: is an {info.kind}, not a DEM; pass it with --image")
         grid = product_grid(src, info, str(path), gsd_m)
-        region = bbox_region(src, grid, bbox) if bbox else full_region(src)
-        error = grid_scale_error(src, grid, region)
+        if bbox and split_at_seam:
+            regions = bbox_regions(src, grid, bbox)
+        else:
+            regions = [bbox_region(src, grid, bbox) if bbox else full_region(src)]
+        error = max(grid_scale_error(src, grid, r) for r in regions)
     except BaseException:
         src.close()
         raise
-    return DemSource(str(path), src, info, phys, grid, region, error)
+    return DemSource(str(path), src, info, phys, grid, regions[0], error, tuple(regions[1:]))
 
 
 def metric_spacing(dem: DemSource) -> float:

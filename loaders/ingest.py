@@ -20,6 +20,7 @@ latitude/longitude. The folder gets a ``suite.json`` like a built suite, so
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import re
@@ -37,6 +38,7 @@ from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
     Ortho,
+    Region,
     TileSpec,
     grid_tiles,
     open_ortho,
@@ -471,12 +473,12 @@ class _Plan:
 def _plan(product: str, opts: IngestOptions) -> _Plan:
     """Open a product, check it is a DEM fit for the options, and lay its tiles (nothing is
     read but the label)."""
-    with open_dem(product, opts.gsd_m, opts.bbox) as dem:
+    with open_dem(product, opts.gsd_m, opts.bbox, split_at_seam=True) as dem:
         src, grid = dem.src, dem.grid
-        region = dem.region if opts.bbox else None
+        regions: list[Region | None] = list(dem.regions) if opts.bbox else [None]
         warp = dem.scale_error > DISTORTION_TOL  # over the region used: a --bbox near the standard
         # parallel of a global map stays on its own grid
-        source_gsd = true_spacing(src, grid, region) if warp else grid.gsd_m
+        source_gsd = true_spacing(src, grid, regions[0]) if warp else grid.gsd_m
         out_gsd = opts.target_gsd_m or source_gsd
         if opts.terrain is not None and opts.terrain.craters.body != grid.body:
             same = [tc.name for tc in TERRAIN_CLASSES if tc.craters.body == grid.body]
@@ -492,9 +494,15 @@ def _plan(product: str, opts: IngestOptions) -> _Plan:
             footprint_grid(opts.lander, out_gsd)
         except InputError as err:
             raise InputError(f"{product}: {err} (use --target-gsd)") from None
-        if warp:
-            tiles = warp_tiles(src, grid, out_gsd, opts.tile, opts.overlap, region)
-            return _Plan(product, grid, "warp", out_gsd, source_gsd, tiles)
-        mode = "native" if out_gsd == grid.gsd_m else "resample"
-        tiles = grid_tiles(src, grid, out_gsd, opts.tile, opts.overlap, region)
+        mode = "warp" if warp else "native" if out_gsd == grid.gsd_m else "resample"
+        lay = warp_tiles if warp else grid_tiles
+        tiles: list[TileSpec] = []
+        for region in regions:  # a box split at a global map's seam: its two parts
+            part = lay(src, grid, out_gsd, opts.tile, opts.overlap, region)
+            taken = {(t.row, t.col) for t in tiles}
+            if any((t.row, t.col) in taken for t in part):
+                # warped tiles' ids are offsets from their region's corner: keep the parts apart
+                shift = max(t.col + t.shape[1] for t in tiles) + opts.tile
+                part = [dataclasses.replace(t, col=t.col + shift) for t in part]
+            tiles.extend(part)
         return _Plan(product, grid, mode, out_gsd, source_gsd, tiles)

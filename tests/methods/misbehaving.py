@@ -66,3 +66,29 @@ class Cheater:
 
     def __call__(self, scene):
         return Detection(scene.truth.safe.astype(np.float32))
+
+
+def hostile(scene):
+    """Misbehave by scene index in ways that once took the whole run down (issue 13)."""
+    import sys
+    import threading
+    import time
+
+    i = int(scene.id.split("-")[3])
+    if i == 0:
+        time.sleep(3600)  # hangs
+    if i == 1:
+        sys.exit(3)
+    if i == 2:
+        raise KeyboardInterrupt
+    if i == 3:
+        return Detection(np.ones(scene.shape, np.float32), ((10.0, 10.0, threading.Lock()),))
+    return _ok(scene)
+
+
+def sleeper(scene):
+    """Sleeps for $HDABENCH_TEST_SLEEP seconds, then answers (signal and orphan tests)."""
+    import time
+
+    time.sleep(float(os.environ.get("HDABENCH_TEST_SLEEP", "3600")))
+    return _ok(scene)
