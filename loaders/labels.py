@@ -10,8 +10,13 @@ pixel ``base``/``multiplier`` and the groups present.
 
 from __future__ import annotations
 
+import math
 import re
+import signal
+import threading
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,14 +28,18 @@ from hdabench.errors import InputError
 PDS4_NS = "http://pds.nasa.gov/pds4/pds/v1"
 
 
-def _num(v: Any) -> float | None:
+def _num(v: Any, default: float | None = None) -> float | None:
+    """A label number as float; ``default`` where absent or not a number (NaN and inf pass,
+    for :func:`_finite` to refuse with the keyword's name)."""
     if v is None:
-        return None
+        return default
     value = getattr(v, "value", v)
+    if isinstance(value, bool):
+        return default
     try:
         return float(value)
-    except (TypeError, ValueError):
-        return None
+    except (TypeError, ValueError, OverflowError):
+        return default
 
 
 def _metres(v: Any) -> float | None:
@@ -40,6 +49,32 @@ def _metres(v: Any) -> float | None:
         return None
     units = str(getattr(v, "units", "")).upper()
     return x * 1000.0 if units.startswith("KM") else x
+
+
+def _group(parent: Any, key: str, path: Path) -> Mapping[str, Any]:
+    """A group or object of a label (empty where absent); a scalar in its place is refused."""
+    v = parent.get(key) if isinstance(parent, Mapping) else None
+    if v is None:
+        return {}
+    if not isinstance(v, Mapping):
+        raise InputError(f"{path}: label keyword {key} is {_short(v)}, where a group or object is expected")
+    return v
+
+
+def _short(v: Any, n: int = 60) -> str:
+    text = repr(getattr(v, "value", v))
+    return text if len(text) <= n else text[:n] + "..."
+
+
+def _finite(meta: dict[str, Any], path: Path, keywords: dict[str, str]) -> dict[str, Any]:
+    """Refuse a label whose numbers hdabench uses are NaN or infinite, naming the keyword."""
+    for key, value in meta.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InputError(f"{path}: label keyword {keywords.get(key, key)} = {value}: not a finite number")
+        numbers = value if isinstance(value, tuple) and not hasattr(value, "units") else ()
+        if any(isinstance(x, float) and not math.isfinite(x) for x in numbers):
+            raise InputError(f"{path}: label keyword {keywords.get(key, key)} = {value}: not finite numbers")
+    return meta
 
 
 def _text(v: Any) -> str | None:
@@ -103,23 +138,65 @@ class _Decoder(pvl.decoder.OmniDecoder):
         return super().decode_datetime(value)
 
 
+PARSE_LIMIT_S = 5  # a label that pvl cannot parse in this time is refused
+
+
+class _ParseTimeout(BaseException):  # not an Exception: pvl's own handlers must not catch it
+    pass
+
+
+@contextmanager
+def _time_limit(seconds: int) -> Iterator[None]:
+    """Raise :class:`_ParseTimeout` after ``seconds`` (SIGALRM; in the main thread only,
+    elsewhere no limit)."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "SIGALRM"):
+        yield
+        return
+
+    def ring(signum: int, frame: object) -> None:
+        raise _ParseTimeout()
+
+    old = signal.signal(signal.SIGALRM, ring)
+    left = signal.alarm(seconds)  # an outer alarm (a caller's own limit) is restored after
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+        if left:
+            signal.alarm(left)
+
+
+_STATEMENT_START = re.compile(r"^[ \t]*=", re.MULTILINE)
+
+
 def _pvl_load(path: Path) -> pvl.PVLModule:
     text = label_text(path)
+    m = _STATEMENT_START.search(text)
+    if m is not None and text.count('"', 0, m.start()) % 2 == 0:
+        line = text.count("\n", 0, m.start()) + 1
+        raise InputError(f"{path}: label line {line} starts with '=' (no keyword): not valid PVL")
     try:
-        return pvl.loads(text, decoder=_Decoder())
-    except Exception as err:  # pvl raises many types on garbage
-        raise InputError(f"{path}: label is not valid PVL ({type(err).__name__}: {err})") from None
+        with _time_limit(PARSE_LIMIT_S):
+            return pvl.loads(text, decoder=_Decoder())
+    except _ParseTimeout:
+        raise InputError(
+            f"{path}: the label could not be parsed in {PARSE_LIMIT_S} s: not valid PVL"
+        ) from None
+    except Exception as err:  # pvl raises many types on garbage; its message may quote the whole label
+        msg = " ".join(str(err).split())
+        raise InputError(f"{path}: label is not valid PVL ({type(err).__name__}: {msg[:160]})") from None
 
 
 def parse_pds3(path: Path) -> dict[str, Any]:
     """PDS3 label (attached, or a detached .LBL)."""
     lab = _pvl_load(path)
-    compressed = lab.get("COMPRESSED_FILE", {}) or {}
-    uncompressed = lab.get("UNCOMPRESSED_FILE", {}) or {}
+    compressed = _group(lab, "COMPRESSED_FILE", path)
+    uncompressed = _group(lab, "UNCOMPRESSED_FILE", path)
     # a COMPRESSED_FILE product (HiRISE RDR JP2) describes its image inside UNCOMPRESSED_FILE
-    image = lab.get("IMAGE", {}) or uncompressed.get("IMAGE", {}) or {}
-    proj = lab.get("IMAGE_MAP_PROJECTION", {}) or {}
-    return {
+    image = _group(lab, "IMAGE", path) or _group(uncompressed, "IMAGE", path)
+    proj = _group(lab, "IMAGE_MAP_PROJECTION", path)
+    meta = {
         "format": "PDS3",
         "product_id": _text(lab.get("PRODUCT_ID")),
         "data_set_id": _text(lab.get("DATA_SET_ID")),
@@ -153,6 +230,26 @@ def parse_pds3(path: Path) -> dict[str, Any]:
         "center_lon_deg": _num(proj.get("CENTER_LONGITUDE")),
         "lon_range_deg": _pair(proj.get("WESTERNMOST_LONGITUDE"), proj.get("EASTERNMOST_LONGITUDE")),
     }
+    return _finite(meta, path, _PDS3_KEYWORDS)
+
+
+_PDS3_KEYWORDS = {
+    "map_scale_m": "MAP_SCALE", "incidence_deg": "INCIDENCE_ANGLE", "emission_deg": "EMISSION_ANGLE",
+    "phase_deg": "PHASE_ANGLE", "subsolar_azimuth_deg": "SUB_SOLAR_AZIMUTH",
+    "north_azimuth_deg": "NORTH_AZIMUTH", "scaling_factor": "SCALING_FACTOR", "offset": "OFFSET",
+    "missing_constant": "MISSING_CONSTANT",
+    "file_records": "FILE_RECORDS", "record_bytes": "RECORD_BYTES", "lines": "LINES",
+    "line_samples": "LINE_SAMPLES", "bands_label": "BANDS", "sample_bits": "SAMPLE_BITS",
+    "line_prefix_bytes": "LINE_PREFIX_BYTES", "line_suffix_bytes": "LINE_SUFFIX_BYTES",
+    "core_null": "CORE_NULL",
+    "center_lon_deg": "CENTER_LONGITUDE", "lon_range_deg": "WESTERNMOST/EASTERNMOST_LONGITUDE",
+}  # fmt: skip
+_ISIS3_KEYWORDS = {
+    "map_scale_m": "PixelResolution", "incidence_deg": "IncidenceAngle", "emission_deg": "EmissionAngle",
+    "phase_deg": "PhaseAngle", "subsolar_azimuth_deg": "SubSolarAzimuth", "north_azimuth_deg": "NorthAzimuth",
+    "base": "Base", "multiplier": "Multiplier", "center_lon_deg": "CenterLongitude",
+    "lon_range_deg": "MinimumLongitude/MaximumLongitude",
+}  # fmt: skip
 
 
 def _lon_direction(v: str | None) -> str | None:
@@ -171,15 +268,15 @@ def _pair(a: Any, b: Any) -> tuple[float, float] | None:
 def parse_isis3(path: Path) -> dict[str, Any]:
     """ISIS3 cube label."""
     lab = _pvl_load(path)
-    cube = lab.get("IsisCube")
-    if cube is None:
+    cube = _group(lab, "IsisCube", path)
+    if not cube:
         raise InputError(f"{path}: ISIS label without an IsisCube object")
-    pixels = cube.get("Core", {}).get("Pixels", {})
-    inst = cube.get("Instrument", {}) or {}
-    mapping = cube.get("Mapping", {}) or {}
-    return {
+    pixels = _group(_group(cube, "Core", path), "Pixels", path)
+    inst = _group(cube, "Instrument", path)
+    mapping = _group(cube, "Mapping", path)
+    meta = {
         "format": "ISIS3",
-        "product_id": _text(cube.get("Archive", {}).get("ProductId")) if "Archive" in cube else None,
+        "product_id": _text(_group(cube, "Archive", path).get("ProductId")),
         "mission": _text(inst.get("SpacecraftName")),
         "instrument": _text(inst.get("InstrumentId")),
         "target": _text(inst.get("TargetName")) or _text(mapping.get("TargetName")),
@@ -191,14 +288,15 @@ def parse_isis3(path: Path) -> dict[str, Any]:
         "subsolar_azimuth_deg": _num(inst.get("SubSolarAzimuth")),
         "north_azimuth_deg": _num(inst.get("NorthAzimuth")),
         "pixel_type": _text(pixels.get("Type")),
-        "base": _num(pixels.get("Base")) or 0.0,
-        "multiplier": _num(pixels.get("Multiplier")) or 1.0,
+        "base": _num(pixels.get("Base"), 0.0),
+        "multiplier": _num(pixels.get("Multiplier"), 1.0),
         "groups": [str(k) for k, _ in cube.items()],
         "lon_direction": _lon_direction(_text(mapping.get("LongitudeDirection"))),
         "lon_domain": _text(mapping.get("LongitudeDomain")),
         "center_lon_deg": _num(mapping.get("CenterLongitude")),
         "lon_range_deg": _pair(mapping.get("MinimumLongitude"), mapping.get("MaximumLongitude")),
     }
+    return _finite(meta, path, _ISIS3_KEYWORDS)
 
 
 def parse_pds4(path: Path) -> dict[str, Any]:
@@ -264,6 +362,17 @@ PDS3_SAMPLE_TYPES = frozenset(
 ) | {"FLOAT", "CHARACTER"}
 
 
+def _data_name(name: Any, label_path: Path) -> Path:
+    """The data file a pointer names: a plain file name beside the label, never elsewhere."""
+    text = str(getattr(name, "value", name))
+    if not text or text in (".", "..") or "/" in text or "\\" in text or "\x00" in text:
+        raise InputError(
+            f"{label_path}: label keyword ^IMAGE names {text!r}: a data file must be a plain file "
+            "name beside the label (no folder, not empty)"
+        )
+    return label_path.with_name(text)
+
+
 def pds3_image_location(meta: dict[str, Any], label_path: Path) -> tuple[Path, int] | None:
     """The data file and byte offset of the IMAGE object from the ^IMAGE pointer
     (attached: records or <BYTES> into the label file; detached: ("FILE", n) or "FILE")."""
@@ -274,14 +383,25 @@ def pds3_image_location(meta: dict[str, Any], label_path: Path) -> tuple[Path, i
     if hasattr(ptr, "units"):  # a pvl Quantity (a namedtuple): attached, offset in those units
         pass
     elif isinstance(ptr, list | tuple) and len(ptr) == 2:
-        data_file = label_path.with_name(str(ptr[0]))
+        data_file = _data_name(ptr[0], label_path)
         start = ptr[1]
     elif isinstance(ptr, str):
-        data_file, start = label_path.with_name(ptr), 1
+        data_file, start = _data_name(ptr, label_path), 1
+    elif isinstance(ptr, list | tuple | Mapping):
+        raise InputError(f"{label_path}: label keyword ^IMAGE = {_short(ptr)}: not a PDS3 pointer")
     units = str(getattr(start, "units", "")).upper()
-    n = _num(start) or 1.0
+    if units not in ("", "BYTES", "RECORDS"):
+        raise InputError(f"{label_path}: label keyword ^IMAGE has unit <{units}>: use <BYTES> or records")
+    n = _num(start)
+    if n is None or not math.isfinite(n) or n != int(n) or not 1 <= n <= 2**53:
+        raise InputError(
+            f"{label_path}: label keyword ^IMAGE starts at {_short(start)}: the start must be a whole "
+            "number >= 1 (records or bytes, counted from 1)"
+        )
     record = meta.get("record_bytes") or 0.0
     offset = (n - 1) if units == "BYTES" or not record else (n - 1) * record
+    if not math.isfinite(offset) or offset > 2**53:
+        raise InputError(f"{label_path}: label keyword ^IMAGE points {offset:g} bytes in: beyond any file")
     return data_file, int(offset)
 
 

@@ -23,7 +23,7 @@ from hdabench.loaders import labels
 from hdabench.loaders.quirks import Physical, RasterFacts, RawLayout, apply_quirks, raw_vrt
 from numpy.typing import NDArray
 from rasterio.crs import CRS
-from rasterio.errors import NotGeoreferencedWarning, RasterioIOError
+from rasterio.errors import CRSError, NotGeoreferencedWarning, RasterioIOError
 from rasterio.warp import transform
 from rasterio.windows import Window
 
@@ -70,10 +70,12 @@ class ProductInfo:
     sun_azimuth_deg: float | None = None  # clockwise from north on the ground
 
     def to_json(self) -> str:
+        """Strict JSON: a value that is not a finite number is ``null``."""
         d = asdict(self)
         d["shape"] = list(self.shape)
         d["quirks"] = list(self.quirks)
-        return json.dumps(d, indent=1)
+        d = {k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in d.items()}
+        return json.dumps(d, indent=1, allow_nan=False)
 
 
 def _open_path(path: Path, fmt: str) -> Path:
@@ -144,8 +146,22 @@ def open_product(path: str | Path) -> tuple[rasterio.DatasetReader, ProductInfo,
     except RasterioIOError as err:
         hint = " (a detached PDS3 product is opened through its .LBL)" if p.suffix.lower() == ".img" else ""
         raise InputError(f"{gdal_path}: GDAL cannot read it{hint}: {err}") from None
-    if src.width * src.height > MAX_PIXELS:
+    try:
+        return _describe(p, gdal_path, src, meta)
+    except CRSError as err:
         src.close()
+        raise InputError(
+            f"{gdal_path}: GDAL cannot make a CRS of the label's map projection ({err})"
+        ) from None
+    except BaseException:
+        src.close()
+        raise
+
+
+def _describe(
+    p: Path, gdal_path: Path, src: rasterio.DatasetReader, meta: dict[str, Any]
+) -> tuple[rasterio.DatasetReader, ProductInfo, Physical]:
+    if src.width * src.height > MAX_PIXELS:
         raise InputError(
             f"{gdal_path}: {src.height} x {src.width} pixels is beyond {MAX_PIXELS:.0e}; refused"
         )
