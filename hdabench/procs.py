@@ -6,6 +6,9 @@
 * :func:`resolve_workers`: ``--workers`` for ``build``, ``eval`` and ``tiles`` alike:
   0 means all CPUs this process may use, and the count is capped at the CPUs and at the
   number of jobs (saying so), so ``--workers 99999`` starts no more processes than useful.
+* :func:`process_pool`: a ``ProcessPoolExecutor`` whose workers die with this process and
+  ignore SIGINT, and which kills them (instead of waiting for their jobs) when its block
+  is left by Ctrl-C, SIGTERM or an error.
 * :class:`FolderLock`: one writer per suite, run or tiles folder. The lock is a file
   ``.hdabench.lock`` created exclusively, holding the owner's pid, host and start time; a
   lock whose owner process is gone (on this host) is stale and taken over.
@@ -22,9 +25,11 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 from hdabench.errors import InputError
 
@@ -69,6 +74,36 @@ def die_with_parent(parent_pid: int | None = None) -> None:
         _watchdog(parent)
     if os.getppid() != parent:  # the parent died before the call above took effect
         os._exit(1)
+
+
+def _pool_init(parent: int, init: Callable[..., None] | None, initargs: tuple[Any, ...]) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group: the parent decides
+    die_with_parent(parent)
+    if init is not None:
+        init(*initargs)
+
+
+@contextlib.contextmanager
+def process_pool(
+    n: int,
+    mp_context: Any = None,
+    initializer: Callable[..., None] | None = None,
+    initargs: tuple[Any, ...] = (),
+) -> Iterator[ProcessPoolExecutor]:
+    """A process pool for the block (module docstring)."""
+    pool = ProcessPoolExecutor(
+        n, mp_context=mp_context, initializer=_pool_init, initargs=(os.getpid(), initializer, initargs)
+    )
+    try:
+        yield pool
+    except BaseException:
+        procs = list(getattr(pool, "_processes", {}).values())  # to kill, not to wait for
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            with contextlib.suppress(Exception):
+                p.kill()
+        raise
+    pool.shutdown(wait=True)
 
 
 def _watchdog(parent: int) -> None:

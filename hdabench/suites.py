@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
@@ -23,7 +22,7 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import HdabenchError, InputError, did_you_mean
 from hdabench.paths import suite_dir
-from hdabench.procs import FolderLock, resolve_workers
+from hdabench.procs import FolderLock, process_pool, resolve_workers
 from hdabench.render.trajectory import GlideApproach
 from hdabench.scene_io import read_scene
 from hdabench.synth.craters import CraterPopulation
@@ -252,12 +251,8 @@ def _build_one(spec: SceneSpec | DescentSpec, scenes_dir: str) -> str:
     return spec.scene_id
 
 
-def _init_worker(parent: int | None = None) -> None:
+def _init_worker() -> None:
     import numba
-
-    from hdabench.procs import die_with_parent
-
-    die_with_parent(parent)  # a killed build leaves no worker writing scenes
 
     numba.set_num_threads(1)  # processes give the parallelism; no oversubscription
 
@@ -331,9 +326,7 @@ def build_suite(
                         progress(done, len(specs))
             else:
                 ctx = get_context("spawn")
-                with ProcessPoolExecutor(
-                    n_workers, mp_context=ctx, initializer=_init_worker, initargs=(os.getpid(),)
-                ) as pool:
+                with process_pool(n_workers, mp_context=ctx, initializer=_init_worker) as pool:
                     futures = [pool.submit(_build_one, spec, str(scenes_dir)) for spec in todo]
                     for fut in as_completed(futures):
                         fut.result()

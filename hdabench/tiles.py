@@ -34,7 +34,6 @@ import shutil
 import warnings
 import zipfile
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,7 +46,7 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import InputError
 from hdabench.landers import get_lander
-from hdabench.procs import FolderLock, die_with_parent, resolve_workers
+from hdabench.procs import FolderLock, process_pool, resolve_workers
 from hdabench.scene import FeatureTable, Scene
 
 FORMAT = "hdabench-tiles-1"
@@ -255,7 +254,6 @@ def write_tiles(
     progress: Callable[[int, int], None] | None = None,
 ) -> TilesReport:
     """Tiles of a built or ingested suite (module docstring); ``workers`` 0 = all CPUs."""
-    import os
 
     from hdabench.evaluate import SPLITS, open_suite
 
@@ -302,7 +300,7 @@ def write_tiles(
                 if progress:
                     progress(len(rows_by), len(jobs))
         else:
-            with ProcessPoolExecutor(n_workers, initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
+            with process_pool(n_workers) as pool:  # workers die with this process
                 futs = {pool.submit(_scene_rows, *job): job[0].name for job in jobs}
                 for fut in futs:
                     rows_by[futs[fut]], was = fut.result()

@@ -305,6 +305,8 @@ def parse_pds4(path: Path) -> dict[str, Any]:
         root = ET.parse(path).getroot()
     except ET.ParseError as err:
         raise InputError(f"{path}: not well-formed XML ({err})") from None
+    except (LookupError, ValueError, UnicodeError) as err:  # e.g. an unknown encoding declared
+        raise InputError(f"{path}: XML label cannot be decoded ({type(err).__name__}: {err})") from None
     if not root.tag.startswith("{" + PDS4_NS + "}"):
         raise InputError(
             f"{path}: PDS4-like label without the PDS4 namespace ({PDS4_NS}); root element "

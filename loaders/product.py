@@ -143,6 +143,8 @@ def open_product(path: str | Path) -> tuple[rasterio.DatasetReader, ProductInfo,
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", NotGeoreferencedWarning)
             src = rasterio.open(gdal_path)
+    except CRSError as err:
+        raise InputError(f"{gdal_path}: GDAL cannot make a CRS of the label's projection ({err})") from None
     except RasterioIOError as err:
         hint = " (a detached PDS3 product is opened through its .LBL)" if p.suffix.lower() == ".img" else ""
         raise InputError(f"{gdal_path}: GDAL cannot read it{hint}: {err}") from None

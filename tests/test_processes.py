@@ -206,3 +206,17 @@ def test_an_unwritable_out_is_one_line_for_every_command(
         assert main([*argv, "--quiet"]) == 2, name
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "cannot write" in err and str(blocker) in err, (name, err)
+
+
+def test_sigterm_stops_a_build_at_once(tmp_path: Path) -> None:
+    out = tmp_path / "tiny"
+    p = _hdabench("build", "synth-moon-tiny", "--out", str(out), "--workers", "2", "--quiet")
+    workers = _workers_of(p.pid)
+    time.sleep(0.5)
+    t0 = time.time()
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 143 and "resume" in err and len(err.strip().splitlines()) == 1, err
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive and time.time() - t0 < 10
+    assert not (out / ".hdabench.lock").exists()
