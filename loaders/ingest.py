@@ -54,6 +54,7 @@ from hdabench.atomic import write_text_atomic
 from hdabench.errors import InputError, did_you_mean
 from hdabench.landers import LanderProfile, get_lander
 from hdabench.memory import release_freed_memory
+from hdabench.procs import FolderLock
 from hdabench.render.nadir import RENDERER_VERSION, render_nadir
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
@@ -220,7 +221,8 @@ def _ingest(
             )
     ortho = open_ortho(opts.image) if opts.image else None
     try:
-        return _write_suite(products, folder, plans, opts, ortho, log, naming)
+        with FolderLock(folder, "suite"):  # one writer per suite folder
+            return _write_suite(products, folder, plans, opts, ortho, log, naming)
     finally:
         if ortho is not None:
             ortho.src.close()
