@@ -1,48 +1,57 @@
 """Leaderboard tables from result folders (``hdabench leaderboard``).
 
-Every ``summary.json`` found under the given paths is one row; rows are grouped by
-suite, split and metrics version (results of different suites or metric versions are
-never ranked together) and ranked by ``p_safe_top1``, then by ``false_safe_rate``.
+Every ``summary.json`` found under the given paths is one row, read with the ``run.json``
+beside it. Rows are ranked together only when they were scored on the same thing: the
+same suite *content* (its sha256, not only its name: two ingests of one product at other
+resolutions, or a suite built with another ``--seed``, are other suites), split, track
+(and lidar profile), metrics version and signature, and truth definition. Within a group,
+complete runs are ranked by ``p_safe_top1`` (higher is better), then ``false_safe_rate``
+(lower is better); partial runs (``--limit``, or interrupted) are listed apart, unranked.
+
+Columns, their direction and their order come from the metric definitions
+(:data:`hdabench.metrics.hda_v1.METRICS`, and ``recon-v1`` where a group has it): the
+primary metric first, then the safety-critical one, then the rest in definition order,
+then the times. Each row names its method, run, version and the parameters that differ
+from the method's defaults. CSV is written with the ``csv`` module at full precision.
 """
 
 from __future__ import annotations
 
+import csv
 import html
+import io
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hdabench.metrics import hda_v1, recon_v1
+
 from hdabench.errors import InputError
 
-COLUMNS = (
-    ("method", "method", "{}"),
-    ("method_version", "version", "{}"),
-    ("n_scenes", "scenes", "{}"),
-    ("n_failed", "failed", "{}"),
-    ("p_safe_top1", "p_safe_top1 ↑", "{:.3f}"),
-    ("false_safe_rate", "false_safe_rate ↓", "{:.3f}"),
-    ("safe_recall", "safe_recall ↑", "{:.3f}"),
-    ("auc", "auc ↑", "{:.3f}"),
-    ("f1_unsafe", "f1_unsafe ↑", "{:.3f}"),
-    ("top1_safe_rate", "top1_safe ↑", "{:.3f}"),
-    ("precision_at_5", "precision@5 ↑", "{:.3f}"),
-    ("margin_top1_m", "margin_top1_m ↑", "{:.2f}"),
-    ("time_per_scene_s", "s/scene ↓", "{:.3f}"),
-)
+PRIMARY = "p_safe_top1"
+SAFETY = "false_safe_rate"
+TIMES = (hda_v1.MetricDef("time_per_scene_s", False, float("nan"), "s"),
+         hda_v1.MetricDef("time_per_mpx_s", False, float("nan"), "s"))  # fmt: skip
+
+
+def _ordered(defs: tuple[hda_v1.MetricDef, ...]) -> list[hda_v1.MetricDef]:
+    first = [d for name in (PRIMARY, SAFETY) for d in defs if d.name == name]
+    return first + [d for d in defs if d not in first]
 
 
 def collect(paths: list[str | Path]) -> list[dict[str, Any]]:
-    """All run summaries under ``paths`` (folders searched recursively, or summary files)."""
+    """All run summaries under ``paths`` (folders searched recursively, or summary files),
+    each with its run.json under ``_run`` (empty when there is none) and folder ``_path``."""
     out = []
     for p in map(Path, paths):
         if not p.exists():
             raise InputError(f"{p}: no such results folder or file")
         files = [p] if p.is_file() else sorted(p.rglob("summary.json"))
         for f in files:
-            try:
-                s = json.loads(f.read_text(encoding="utf-8"))
-            except (json.JSONDecodeError, UnicodeDecodeError) as err:
-                raise InputError(f"{f}: not valid JSON ({err})") from None
+            s = _read_json(f)
+            run_json = f.parent / "run.json"
+            s["_run"] = _read_json(run_json) if run_json.exists() else {}
             s["_path"] = str(f.parent)
             out.append(s)
     if not out:
@@ -50,65 +59,234 @@ def collect(paths: list[str | Path]) -> list[dict[str, Any]]:
     return out
 
 
-def _groups(rows: list[dict[str, Any]]) -> dict[tuple[str, str, str], list[dict[str, Any]]]:
-    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+def _read_json(f: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(f.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise InputError(f"{f}: not valid JSON ({err})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{f}: not a JSON object")
+    return data
+
+
+@dataclass(frozen=True)
+class GroupKey:
+    """What makes results comparable (module docstring)."""
+
+    suite: str
+    suite_sha256: str
+    split: str
+    track: str
+    metrics_version: str
+    metrics_signature: str
+    truth_definition: str
+    suite_seed: str
+
+    def title(self) -> str:
+        seed = f", seed {self.suite_seed}" if self.suite_seed else ""
+        return (
+            f"{self.suite} [{self.split}], {self.track} track, metrics {self.metrics_version}, "
+            f"truth {self.truth_definition or '?'} (suite sha256 {self.suite_sha256[:12]}{seed})"
+        )
+
+
+def _key(r: dict[str, Any]) -> GroupKey:
+    run = r.get("_run", {})
+    track = str(run.get("track") or "2d")
+    lidar = (run.get("lidar") or {}).get("name")
+    seed = (run.get("seeds") or {}).get("suite")
+    return GroupKey(
+        str(r.get("suite", "?")),
+        str(r.get("suite_sha256") or run.get("suite", {}).get("sha256") or "?"),
+        str(r.get("split", "?")),
+        f"{track} ({lidar})" if lidar else track,
+        str(r.get("metrics_version", "?")),
+        str(r.get("metrics_signature") or run.get("metrics", {}).get("signature") or "?"),
+        str(run.get("truth_definition") or ""),
+        "" if seed is None else str(seed),
+    )
+
+
+def is_partial(r: dict[str, Any]) -> bool:
+    """A run of part of its split (``--limit``), or one that did not finish."""
+    run = r.get("_run", {})
+    return bool(r.get("partial")) or bool(run.get("partial")) or run.get("complete") is False
+
+
+_DEFAULTS: dict[str, dict[str, Any] | None] = {}
+
+
+def _defaults(spec: str) -> dict[str, Any] | None:
+    """The parameters a method records when created with none (None if it cannot be loaded)."""
+    if spec not in _DEFAULTS:
+        from hdabench.registry import load_method
+
+        try:
+            _DEFAULTS[spec] = dict(load_method(spec).params)
+        except Exception:  # a method file that moved, a package not installed here
+            _DEFAULTS[spec] = None
+    return _DEFAULTS[spec]
+
+
+def changed_params(r: dict[str, Any]) -> dict[str, Any]:
+    """The run's parameters that differ from its method's defaults (all of them when the
+    defaults are unknown)."""
+    method = r.get("_run", {}).get("method", {})
+    params = dict(method.get("params") or {})
+    spec = method.get("spec")
+    base = _defaults(str(spec)) if spec else None
+    if base is None:
+        return params
+    return {k: v for k, v in params.items() if k not in base or base[k] != v}
+
+
+def _groups(rows: list[dict[str, Any]]) -> dict[GroupKey, list[dict[str, Any]]]:
+    groups: dict[GroupKey, list[dict[str, Any]]] = {}
     for r in rows:
-        key = (r.get("suite", "?"), r.get("split", "?"), r.get("metrics_version", "?"))
-        groups.setdefault(key, []).append(r)
+        groups.setdefault(_key(r), []).append(r)
     for g in groups.values():
-        g.sort(key=lambda r: (-r.get("p_safe_top1", 0.0), r.get("false_safe_rate", 1.0)))
+        g.sort(key=lambda r: (is_partial(r), -_num(r, PRIMARY, 0.0), _num(r, SAFETY, 1.0)))
     return groups
 
 
-RECON_COLUMNS = (
-    ("dem_rmse_m", "dem_rmse_m ↓", "{:.3f}"),
-    ("dem_p95_abs_m", "dem_p95_abs_m ↓", "{:.3f}"),
-    ("dem_coverage_lit", "dem_coverage_lit ↑", "{:.3f}"),
-)
+def _num(r: dict[str, Any], key: str, default: float) -> float:
+    v = r.get(key)
+    return float(v) if isinstance(v, int | float) else default
 
 
-def _cell(r: dict[str, Any], key: str, fmt: str, named: bool = False) -> str:
-    v = r.get(key, "")
-    txt = fmt.format(v) if v != "" else ""
-    if key == "method" and named:  # several runs of one method: say which run
-        txt += f" ({Path(r['_path']).name})"
-    return txt + (" (partial)" if key == "method" and r.get("partial") else "")
+def _metrics_of(g: list[dict[str, Any]]) -> list[hda_v1.MetricDef]:
+    defs = list(hda_v1.METRICS)
+    if any(recon_v1.VERSION in r.get("metric_groups", ()) for r in g):
+        defs += list(recon_v1.METRICS)
+    return _ordered(tuple(defs)) + list(TIMES)
+
+
+def _label(d: hda_v1.MetricDef) -> str:
+    return f"{d.name} {'↑' if d.higher_is_better else '↓'}"
+
+
+def _fmt(v: Any, d: hda_v1.MetricDef) -> str:
+    if not isinstance(v, int | float):
+        return ""
+    return f"{v:.2f}" if d.unit == "m" and not d.name.startswith("dem_") else f"{v:.3f}"
+
+
+def _params_text(r: dict[str, Any], limit: int = 80) -> str:
+    text = ", ".join(f"{k}={json.dumps(v)}" for k, v in sorted(changed_params(r).items()))
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _info_cells(r: dict[str, Any], rank: str) -> list[str]:
+    return [
+        rank,
+        str(r.get("method", "?")),
+        Path(r["_path"]).name,
+        str(r.get("method_version", "")),
+        _params_text(r) or "defaults",
+        str(r.get("n_scenes", "")),
+        str(r.get("n_failed", "")),
+    ]
+
+
+INFO_HEAD = ["rank", "method", "run", "version", "parameters", "scenes", "failed"]
+
+
+def _table_rows(g: list[dict[str, Any]], defs: list[hda_v1.MetricDef]) -> list[list[str]]:
+    rows, rank = [], 0
+    for r in g:
+        if is_partial(r):
+            label = "partial"
+        else:
+            rank += 1
+            label = str(rank)
+        rows.append(_info_cells(r, label) + [_fmt(r.get(d.name), d) for d in defs])
+    return rows
+
+
+def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    names = [d.name for d in _ordered(tuple(hda_v1.METRICS) + tuple(recon_v1.METRICS))] + [
+        d.name for d in TIMES
+    ]
+    w.writerow(
+        [
+            "suite",
+            "suite_sha256",
+            "split",
+            "track",
+            "metrics_version",
+            "metrics_signature",
+            "truth_definition",
+            "suite_seed",
+            "rank",
+            "partial",
+            "method",
+            "run",
+            "method_version",
+            "params_changed",
+            "n_scenes",
+            "n_failed",
+            *names,
+            "path",
+        ]
+    )
+    for key, g in groups.items():
+        rank = 0
+        for r in g:
+            part = is_partial(r)
+            rank += 0 if part else 1
+            w.writerow(
+                [
+                    key.suite,
+                    key.suite_sha256,
+                    key.split,
+                    key.track,
+                    key.metrics_version,
+                    key.metrics_signature,
+                    key.truth_definition,
+                    key.suite_seed,
+                    "" if part else rank,
+                    part,
+                    r.get("method"),
+                    Path(r["_path"]).name,
+                    r.get("method_version"),
+                    json.dumps(changed_params(r), sort_keys=True),
+                    r.get("n_scenes"),
+                    r.get("n_failed"),
+                    *[repr(float(r[n])) if isinstance(r.get(n), int | float) else "" for n in names],
+                    r["_path"],
+                ]
+            )
+    return buf.getvalue()
 
 
 def render(rows: list[dict[str, Any]], fmt: str = "md") -> str:
     """The leaderboard as Markdown, HTML or CSV text."""
+    if fmt not in ("md", "html", "csv"):
+        raise InputError(f"unknown leaderboard format {fmt!r}; use md, html or csv")
     groups = _groups(rows)
+    if fmt == "csv":
+        return _csv(groups)
     parts = []
-    for (suite, split, version), g in groups.items():
-        cols = COLUMNS + (RECON_COLUMNS if any("recon-v1" in r.get("metric_groups", ()) for r in g) else ())
-        head = [c[1] for c in cols]
-        methods = [r.get("method") for r in g]
-        body = [
-            [_cell(r, k, f, methods.count(r.get("method")) > 1 and "_path" in r) for k, _, f in cols]
-            for r in g
-        ]
+    for key, g in groups.items():
+        defs = _metrics_of(g)
+        head = INFO_HEAD + [_label(d) for d in defs]
+        body = _table_rows(g, defs)
+        note = "partial runs (a subset of the split) are listed last and not ranked"
         if fmt == "md":
-            parts.append(f"### {suite} [{split}], metrics {version}\n")
-            parts.append("| rank | " + " | ".join(head) + " |")
-            parts.append("|---:|" + "|".join("---" for _ in head) + "|")
-            parts += [f"| {i + 1} | " + " | ".join(b) + " |" for i, b in enumerate(body)]
+            parts.append(f"### {key.title()}\n")
+            parts.append("| " + " | ".join(head) + " |")
+            parts.append("|---:|" + "|".join("---" for _ in head[1:]) + "|")
+            parts += ["| " + " | ".join(b) + " |" for b in body]
+            if any(is_partial(r) for r in g):
+                parts.append(f"\n_{note}_")
             parts.append("")
-        elif fmt == "csv":
-            if not parts:
-                parts.append("suite,split,metrics_version,rank," + ",".join(k for k, _, _ in cols))
-            parts += [f"{suite},{split},{version},{i + 1}," + ",".join(b) for i, b in enumerate(body)]
-        elif fmt == "html":
-            parts.append(
-                f"<h3>{html.escape(suite)} [{html.escape(split)}], metrics {html.escape(version)}</h3>"
-            )
-            parts.append(
-                "<table><tr><th>rank</th>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"
-            )
-            parts += [
-                f"<tr><td>{i + 1}</td>" + "".join(f"<td>{html.escape(c)}</td>" for c in b) + "</tr>"
-                for i, b in enumerate(body)
-            ]
-            parts.append("</table>")
         else:
-            raise InputError(f"unknown leaderboard format {fmt!r}; use md, html or csv")
+            parts.append(f"<h3>{html.escape(key.title())}</h3>")
+            parts.append("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>")
+            parts += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in b) + "</tr>" for b in body]
+            parts.append("</table>")
+            if any(is_partial(r) for r in g):
+                parts.append(f"<p><em>{html.escape(note)}</em></p>")
     return "\n".join(parts) + "\n"
