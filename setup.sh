@@ -56,6 +56,16 @@ case "$what" in
     .venv/bin/hdabench eval posada --suite synth-moon-v1 --out results
     exec .venv/bin/hdabench show synth-moon-v1-009-rocky-mare-e05 --out out/synth-moon-v1-009.png ;;
   test)
+    # the HTML leaderboard test drives Debian's chromium headless (Playwright); it skips without it
+    if ! command -v chromium >/dev/null 2>&1; then
+      if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
+        echo "setup: installing chromium (the HTML leaderboard test drives it headless)"
+        apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null \
+          || echo "setup: could not install chromium; its test will skip (sudo apt-get install -y chromium)" >&2
+      else
+        echo "setup: the HTML leaderboard test needs chromium and will skip: sudo apt-get install -y chromium" >&2
+      fi
+    fi
     # lint and types first (seconds), then the test suite, then the installed wheel
     echo "setup: ruff check"; .venv/bin/ruff check .
     echo "setup: mypy"; .venv/bin/mypy

@@ -173,9 +173,29 @@ def _build_parser() -> argparse.ArgumentParser:
         "or model.pkl) of the same method, parameters and suite instead of fitting again",
     )
 
+    sw = sub.add_parser("sweep", parents=[quiet], help="evaluate a method while one factor varies")
+    sw.add_argument("method", help="registered name, entry point, module:attr, or file.py[:attr]")
+    sw.add_argument("--suite", default="synth-moon-v1", help="a synthetic suite (name or folder)")
+    sw.add_argument("--split", default="test", choices=("train", "val", "test"), help="scenes to vary")
+    sw.add_argument(
+        "--over", required=True, metavar="FACTOR=V1,V2,...",
+        help="the factor and its values: sun_elevation (deg) or noise (camera read noise, electrons)",
+    )  # fmt: skip
+    sw.add_argument("--workers", type=int, default=1, help="parallel processes (0: all CPUs)")
+    sw.add_argument("--out", default="results", help="results root")
+    sw.add_argument("--run", default="default", help="run name of each variant's evaluation")
+    sw.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="method parameter")
+    sw.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS", help="per-scene time limit")
+
     lb = sub.add_parser("leaderboard", parents=[quiet], help="rank evaluated methods")
     lb.add_argument("results", nargs="*", default=["results"], help="result folders")
     lb.add_argument("--format", default="md", choices=("md", "html", "csv"), help="output format")
+    lb.add_argument(
+        "--gallery",
+        metavar="METHOD",
+        help="html: the method whose per-scene maps the gallery shows "
+        "(default: the best complete run that is not the oracle)",
+    )
     lb.add_argument("--out", help="write to this file instead of stdout")
 
     sh = sub.add_parser("show", parents=[quiet], help="figure of one scene")
@@ -456,11 +476,25 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from hdabench.sweep import sweep
+
+    log = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    res = sweep(
+        args.method, args.suite, args.split, args.over, args.out, args.run, args.workers,
+        _parse_params(args.param), log, args.timeout,
+    )  # fmt: skip
+    if not args.quiet:
+        print((res.folder / "sweep.md").read_text(encoding="utf-8"), end="")
+        print(f"sweep: {res.folder}")
+    return 0
+
+
 def _cmd_leaderboard(args: argparse.Namespace) -> int:
     from hdabench.atomic import write_text_atomic
     from hdabench.leaderboard.render import collect, render
 
-    text = render(collect(args.results), args.format)
+    text = render(collect(args.results), args.format, args.out, args.gallery)
     if args.out:
         write_text_atomic(args.out, text)
     else:
@@ -582,6 +616,7 @@ _COMMANDS = {
     "build": _cmd_build,
     "eval": _cmd_eval,
     "leaderboard": _cmd_leaderboard,
+    "sweep": _cmd_sweep,
     "info": _cmd_info,
     "fetch": _cmd_fetch,
     "ingest": _cmd_ingest,

@@ -330,7 +330,7 @@ def evaluate(
 
         _run_scenes(
             todo, suite_ref, lm, blob, n_workers, cfg, record, log, track,
-            lidar if track == "lidar" else None, timeout_s or None,
+            lidar if track == "lidar" else None, timeout_s or None, folder / "maps",
         )  # fmt: skip
 
         table = pd.DataFrame([rows[s] for s in ids])
@@ -434,7 +434,13 @@ class Scoring:
 
 
 def _score(
-    scene_id: str, suite_ref: SuiteRef, status: str, payload: Any, t: float, cfg: Scoring
+    scene_id: str,
+    suite_ref: SuiteRef,
+    status: str,
+    payload: Any,
+    t: float,
+    cfg: Scoring,
+    maps_dir: Path | None = None,
 ) -> dict[str, Any]:
     scene = read_scene(suite_ref.folder / "scenes" / scene_id)
     split = suite_ref.split_of(scene_id)
@@ -446,8 +452,31 @@ def _score(
         m = hda_v1.score_scene(det, scene.truth, get_lander(scene.lander), scene.gsd_m, cfg.hda)
         if cfg.recon is not None:
             m.update(recon_v1.score_dem(det.dem, scene.truth, cfg.recon))
+        if maps_dir is not None:
+            save_map(maps_dir / f"{scene_id}.npz", det)
         return _row(scene_id, split, "ok", "", t, scene.shape, m)
     return _row(scene_id, split, "failed", str(payload), t, scene.shape, cfg.worst())
+
+
+MAP_PX = 256  # the longer side of a saved safety-map thumbnail
+
+
+def save_map(path: Path, det: Any) -> None:
+    """A scene's answer, small: its safety map area-averaged to at most ``MAP_PX`` px (uint8,
+    255 = safe), the scene shape and the sites (row, col, score on the scene grid), for the
+    leaderboard's gallery (``maps/<scene>.npz`` in the run folder)."""
+    import cv2
+    import numpy as np
+
+    h, w = det.safety.shape
+    f = min(1.0, MAP_PX / max(h, w))
+    small = cv2.resize(det.safety, (max(1, round(w * f)), max(1, round(h * f))), interpolation=cv2.INTER_AREA)
+    sites = np.array([(s.row, s.col, s.score) for s in det.sites], np.float64).reshape(-1, 3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f_out:
+        np.savez_compressed(
+            f_out, safety=np.round(small * 255).astype(np.uint8), shape=np.array([h, w]), sites=sites
+        )
 
 
 def _lidar_meta(name: str) -> dict[str, Any]:
@@ -486,7 +515,18 @@ def _load_input(
 
 
 def _run_scenes(
-    todo, suite_ref, lm: LoadedMethod, blob, workers, cfg, record, log, track="2d", lidar=None, timeout_s=None
+    todo,
+    suite_ref,
+    lm: LoadedMethod,
+    blob,
+    workers,
+    cfg,
+    record,
+    log,
+    track="2d",
+    lidar=None,
+    timeout_s=None,
+    maps_dir=None,
 ) -> None:  # type: ignore[no-untyped-def]
     """Run ``todo`` scenes on ``workers`` processes (:class:`~hdabench.workpool.WorkerPool`):
     a crash, a time-out or an answer that cannot be sent back fails only its scene."""
@@ -507,7 +547,7 @@ def _run_scenes(
     def done(sid: str, status: str, payload: Any, t: float) -> None:
         if status in ("crashed", "timeout"):
             log(f"scene {sid}: {payload}")
-        record(_score(sid, suite_ref, "ok" if status == "ok" else "error", payload, t, cfg))
+        record(_score(sid, suite_ref, "ok" if status == "ok" else "error", payload, t, cfg, maps_dir))
 
     pool.run(jobs(), done)
 

@@ -18,7 +18,6 @@ from the method's defaults. CSV is written with the ``csv`` module at full preci
 from __future__ import annotations
 
 import csv
-import html
 import io
 import json
 from dataclasses import dataclass
@@ -261,10 +260,17 @@ def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
     return buf.getvalue()
 
 
-def render(rows: list[dict[str, Any]], fmt: str = "md") -> str:
-    """The leaderboard as Markdown, HTML or CSV text."""
+def render(
+    rows: list[dict[str, Any]], fmt: str = "md", out: str | Path | None = None, gallery: str | None = None
+) -> str:
+    """The leaderboard as Markdown, HTML (one self-contained page, :mod:`.html`; links relative
+    to ``out``, a gallery of method ``gallery``) or CSV text."""
     if fmt not in ("md", "html", "csv"):
         raise InputError(f"unknown leaderboard format {fmt!r}; use md, html or csv")
+    if fmt == "html":
+        from hdabench.leaderboard.html import render_html
+
+        return render_html(rows, out, gallery)
     groups = _groups(rows)
     if fmt == "csv":
         return _csv(groups)
@@ -274,19 +280,11 @@ def render(rows: list[dict[str, Any]], fmt: str = "md") -> str:
         head = INFO_HEAD + [_label(d) for d in defs]
         body = _table_rows(g, defs)
         note = "partial runs (a subset of the split) are listed last and not ranked"
-        if fmt == "md":
-            parts.append(f"### {key.title()}\n")
-            parts.append("| " + " | ".join(head) + " |")
-            parts.append("|---:|" + "|".join("---" for _ in head[1:]) + "|")
-            parts += ["| " + " | ".join(b) + " |" for b in body]
-            if any(is_partial(r) for r in g):
-                parts.append(f"\n_{note}_")
-            parts.append("")
-        else:
-            parts.append(f"<h3>{html.escape(key.title())}</h3>")
-            parts.append("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>")
-            parts += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in b) + "</tr>" for b in body]
-            parts.append("</table>")
-            if any(is_partial(r) for r in g):
-                parts.append(f"<p><em>{html.escape(note)}</em></p>")
+        parts.append(f"### {key.title()}\n")
+        parts.append("| " + " | ".join(head) + " |")
+        parts.append("|---:|" + "|".join("---" for _ in head[1:]) + "|")
+        parts += ["| " + " | ".join(b) + " |" for b in body]
+        if any(is_partial(r) for r in g):
+            parts.append(f"\n_{note}_")
+        parts.append("")
     return "\n".join(parts) + "\n"

@@ -18,6 +18,7 @@ from hdabench.crs import local_metric_crs
 from hdabench.errors import HdabenchError
 from hdabench.landers import get_lander
 from hdabench.render.nadir import albedo_map, render_nadir_albedo
+from hdabench.render.sensor import Sensor
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import Provenance, Scene, SceneInput, Sun, TruthLayers
 from hdabench.synth.terrain import TerrainClass, generate_terrain
@@ -69,10 +70,18 @@ def generate_scene(spec: SceneSpec) -> Scene:
     return generate_scene_albedo(spec)[0]
 
 
-def generate_scene_albedo(spec: SceneSpec) -> tuple[Scene, np.ndarray]:
-    """:func:`generate_scene`, and the albedo field its image was rendered with."""
+def generate_scene_albedo(
+    spec: SceneSpec, attempt_of: int | None = None, sensor: Sensor | None = None
+) -> tuple[Scene, np.ndarray]:
+    """:func:`generate_scene`, and the albedo field its image was rendered with.
+
+    ``attempt_of`` draws that attempt's terrain and takes the scene as it comes, with no
+    safe-site check (a sweep variant of a built scene: same terrain, another sun);
+    ``sensor`` replaces the default camera (sensor noise is drawn after the terrain, so the
+    terrain does not change with it)."""
     lander = get_lander(spec.lander)
-    for attempt in range(MAX_ATTEMPTS):
+    attempts = range(MAX_ATTEMPTS) if attempt_of is None else (attempt_of,)
+    for attempt in attempts:
         rng = np.random.default_rng(np.random.SeedSequence([spec.seed, spec.index, attempt]))
         terrain = generate_terrain(spec.terrain, spec.size, spec.gsd_m, rng)
         incidence = 90.0 - spec.sun_elevation_deg
@@ -80,8 +89,10 @@ def generate_scene_albedo(spec: SceneSpec) -> tuple[Scene, np.ndarray]:
         dem = terrain.dem_m
         shadow = cast_shadows(dem, spec.gsd_m, incidence, azimuth)
         albedo = albedo_map(dem.shape, rng)
-        image = render_nadir_albedo(dem, spec.gsd_m, incidence, azimuth, shadow, albedo, rng)
+        image = render_nadir_albedo(dem, spec.gsd_m, incidence, azimuth, shadow, albedo, rng, sensor)
         truth = compute_truth(dem, spec.gsd_m, lander, spec.definition, shadow=shadow)
+        if attempt_of is not None:
+            break
         if float(p_safe_map(truth.safe, spec.gsd_m, lander.dispersion_sigma_m).max()) >= MIN_P_SAFE:
             break
     else:

@@ -1,0 +1,335 @@
+"""The leaderboard as one self-contained HTML page (``hdabench leaderboard --format html``).
+
+Everything is inline (CSS, the sorting script, figures as PNG data URIs), so the file opens
+with no network. Per group of comparable runs (:mod:`.render`):
+
+* a sortable table (click a header) with a bootstrap 95 % interval over scenes for the
+  primary metric (``p_safe_top1``; 2000 resamples, fixed seed), and a warning when the
+  scenes are few;
+* breakdowns per terrain class (tables) and per sun elevation (plots of ``p_safe_top1``
+  and ``false_safe_rate`` per method), from ``suite.json`` and each run's ``scenes.csv``,
+  and the safe-recall / false-safe-rate trade-off per method (per scene and mean);
+* for each run: method version, parameters, date, git hash, package versions, links to its
+  ``run.json`` and ``scenes.csv`` (relative to the page), and the command that reproduces it;
+* a gallery for one method (``gallery``; default the best complete run that is not the
+  oracle): per scene the image, the method's safety map with its sites, and the truth.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from hdabench.leaderboard.render import (
+    INFO_HEAD,
+    GroupKey,
+    _groups,
+    _label,
+    _metrics_of,
+    _table_rows,
+    changed_params,
+    is_partial,
+)
+
+FEW_SCENES = 20
+N_BOOT = 2000
+
+_CSS = """
+body{font-family:system-ui,sans-serif;margin:1.5em;max-width:90em;color:#222}
+table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:.85em}
+th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}
+th{background:#eef;cursor:pointer;user-select:none}
+td:nth-child(2),td:nth-child(3),td:nth-child(5){text-align:left}
+.note{background:#fff6d6;border-left:4px solid #e0b000;padding:.4em .8em}
+.figs img,.gallery img{max-width:100%;border:1px solid #ddd}
+.gallery{display:grid;grid-template-columns:repeat(auto-fill,minmax(30em,1fr));gap:.8em}
+code{font-size:.85em;background:#f4f4f4;padding:.1em .3em}
+"""
+
+_JS = """
+document.querySelectorAll('table.sortable').forEach(function(t){
+  t.querySelectorAll('th').forEach(function(th,i){
+    th.addEventListener('click',function(){
+      var body=t.tBodies[0], rows=Array.from(body.rows), asc=th.dataset.dir!=='asc';
+      t.querySelectorAll('th').forEach(function(h){delete h.dataset.dir;});
+      th.dataset.dir=asc?'asc':'desc';
+      rows.sort(function(a,b){
+        var x=a.cells[i].dataset.v, y=b.cells[i].dataset.v;
+        var p=(x!==undefined&&y!==undefined)?(parseFloat(x)-parseFloat(y))
+             :a.cells[i].textContent.localeCompare(b.cells[i].textContent);
+        return asc?p:-p;});
+      rows.forEach(function(r){body.appendChild(r);});
+    });
+  });
+});
+"""
+
+
+def _png(fig: Any) -> str:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80, bbox_inches="tight")
+    plt.close(fig)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
+
+
+def _scenes(r: dict[str, Any]) -> Any:
+    """The run's per-scene table (None if it has none)."""
+    import pandas as pd
+
+    f = Path(r["_path"]) / "scenes.csv"
+    if not f.is_file():
+        return None
+    return pd.read_csv(f, dtype={"scene": str, "reason": str}, keep_default_na=False, na_values={"": [""]})
+
+
+def _suite_scenes(r: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    folder = (r.get("_run", {}).get("suite") or {}).get("folder")
+    f = Path(folder) / "suite.json" if folder else None
+    if f is None or not f.is_file():
+        return {}
+    try:
+        return {s["id"]: s for s in json.loads(f.read_text(encoding="utf-8")).get("scenes", [])}
+    except (ValueError, KeyError, TypeError):
+        return {}
+
+
+def bootstrap_ci(values: Any, n: int = N_BOOT, seed: int = 0) -> tuple[float, float]:
+    """95 % percentile bootstrap interval of the mean of ``values`` (fixed seed)."""
+    v = np.asarray(values, np.float64)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return float("nan"), float("nan")
+    idx = np.random.default_rng(seed).integers(0, v.size, size=(n, v.size))
+    means = v[idx].mean(axis=1)
+    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def _href(target: Path, out_dir: Path | None) -> str:
+    if out_dir is None:
+        return target.resolve().as_uri()
+    return Path(os.path.relpath(target.resolve(), out_dir.resolve())).as_posix()
+
+
+def _command(r: dict[str, Any]) -> str:
+    run = r.get("_run", {})
+    m, s = run.get("method", {}), run.get("suite", {})
+    parts = [
+        "hdabench eval",
+        str(m.get("spec") or r.get("method")),
+        "--suite",
+        str(s.get("folder") or r.get("suite")),
+    ]
+    parts += [
+        "--split",
+        str(r.get("split")),
+        "--run",
+        Path(r["_path"]).name.removesuffix(f"-{run.get('track')}"),
+    ]
+    if run.get("track", "2d") != "2d":
+        parts += ["--track", str(run["track"])]
+    if (run.get("lidar") or {}).get("name"):
+        parts += ["--lidar", str(run["lidar"]["name"])]
+    for k, v in sorted(changed_params(r).items()):
+        parts.append(f"--param {k}={json.dumps(v)}")
+    return " ".join(parts)
+
+
+def _table(g: list[dict[str, Any]], defs: list[Any], cis: dict[str, tuple[float, float]]) -> str:
+    head = [*INFO_HEAD, *(_label(d) for d in defs)]
+    cells = _table_rows(g, defs)
+    out = ["<table class='sortable'><thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head)]
+    out.append("</tr></thead><tbody>")
+    for r, row in zip(g, cells, strict=True):
+        tds = []
+        for i, c in enumerate(row):
+            v = None
+            if i == 0 and c.isdigit():
+                v = c
+            elif i in (5, 6):
+                v = c or None
+            elif i >= len(INFO_HEAD):
+                d = defs[i - len(INFO_HEAD)]
+                x = r.get(d.name)
+                v = repr(float(x)) if isinstance(x, int | float) and np.isfinite(x) else None
+                if d.name == "p_safe_top1" and r["_path"] in cis:
+                    lo, hi = cis[r["_path"]]
+                    c = f"{c} [{lo:.3f}, {hi:.3f}]"
+            attr = f" data-v='{v}'" if v is not None else ""
+            tds.append(f"<td{attr}>{html.escape(c)}</td>")
+        out.append("<tr>" + "".join(tds) + "</tr>")
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+def _breakdowns(g: list[dict[str, Any]]) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    done = [r for r in g if not is_partial(r)]
+    meta = _suite_scenes(done[0]) if done else {}
+    tables = {id(r): _scenes(r) for r in done}
+    if not meta or not any(t is not None for t in tables.values()):
+        return "<p>No per-scene breakdown: the suite folder or the runs' scenes.csv are not here.</p>"
+    parts = []
+    terrains = sorted({str(s.get("terrain", "?")) for s in meta.values()})
+    for metric in ("p_safe_top1", "false_safe_rate"):
+        rows = []
+        for r in done:
+            t = tables[id(r)]
+            if t is None:
+                continue
+            t = t.assign(terrain=[str(meta.get(s, {}).get("terrain", "?")) for s in t["scene"]])
+            vals = [t[t["terrain"] == k][metric].mean() for k in terrains]
+            rows.append(
+                f"<tr><td>{html.escape(str(r['method']))} ({html.escape(Path(r['_path']).name)})</td>"
+                + "".join(f"<td data-v='{v!r}'>{v:.3f}</td>" for v in vals)
+                + "</tr>"
+            )
+        parts.append(f"<h4>{metric} per terrain class</h4><table class='sortable'><thead><tr><th>run</th>")
+        parts.append("".join(f"<th>{html.escape(k)}</th>" for k in terrains) + "</tr></thead><tbody>")
+        parts.append("".join(rows) + "</tbody></table>")
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    for r in done:
+        t = tables[id(r)]
+        if t is None:
+            continue
+        label = f"{r['method']} ({Path(r['_path']).name})"
+        t = t.assign(sun=[meta.get(s, {}).get("sun_elevation_deg", np.nan) for s in t["scene"]])
+        by = t.groupby("sun")[["p_safe_top1", "false_safe_rate"]].mean()
+        axes[0].plot(by.index, by["p_safe_top1"], "o-", label=label)
+        axes[1].plot(by.index, by["false_safe_rate"], "o-", label=label)
+        pts = axes[2].scatter(t["false_safe_rate"], t["safe_recall"], s=12, alpha=0.4)
+        axes[2].scatter(
+            [r.get("false_safe_rate")], [r.get("safe_recall")], s=70, marker="*", color=pts.get_facecolor()[0]
+        )
+    for ax, (x, y) in zip(
+        axes,
+        (("sun elevation (deg)", "p_safe_top1"), ("sun elevation (deg)", "false_safe_rate"),
+         ("false_safe_rate (per scene; star: mean)", "safe_recall")),
+        strict=True,
+    ):  # fmt: skip
+        ax.set_xlabel(x)
+        ax.set_ylabel(y)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    parts.append(f"<div class='figs'><img alt='metrics against sun elevation' src='{_png(fig)}'></div>")
+    return "".join(parts)
+
+
+def _runs(g: list[dict[str, Any]], out_dir: Path | None) -> str:
+    items = []
+    for r in g:
+        run = r.get("_run", {})
+        folder = Path(r["_path"])
+        links = " ".join(
+            f"<a href='{html.escape(_href(folder / n, out_dir))}'>{n}</a>"
+            for n in ("run.json", "scenes.csv")
+            if (folder / n).is_file()
+        )
+        pk = ", ".join(f"{k} {v}" for k, v in (run.get("packages") or {}).items())
+        params = json.dumps((run.get("method") or {}).get("params") or {})
+        git = str(run.get("git") or "?")[:12]
+        title = f"{r.get('method')} / {folder.name}"
+        items.append(
+            f"<li><b>{html.escape(title)}</b> version {html.escape(str(r.get('method_version')))}, "
+            f"parameters <code>{html.escape(params)}</code>, date {html.escape(str(run.get('date', '?')))}, "
+            f"git {html.escape(git)}, packages {html.escape(pk)}; {links}"
+            f"<br>reproduce: <code>{html.escape(_command(r))}</code></li>"
+        )
+    return "<ul>" + "".join(items) + "</ul>"
+
+
+def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hdabench.scene_io import read_scene
+
+    done = [r for r in g if not is_partial(r)]
+    pick = (
+        [r for r in done if r.get("method") == method]
+        if method
+        else [r for r in done if r["method"] != "oracle"]
+    )
+    if not pick:
+        return ""
+    r = pick[0]
+    maps = Path(r["_path"]) / "maps"
+    folder = (r.get("_run", {}).get("suite") or {}).get("folder")
+    t = _scenes(r)
+    if t is None or folder is None or not maps.is_dir():
+        return f"<p>No gallery for {html.escape(str(r['method']))}: its run has no saved maps.</p>"
+    cards = []
+    for _, row in t.iterrows():
+        sid = str(row["scene"])
+        f = maps / f"{sid}.npz"
+        sd = Path(folder) / "scenes" / sid
+        if not f.is_file() or not (sd / "scene.json").is_file():
+            continue
+        with np.load(f) as z:
+            safety, shape, sites = z["safety"], z["shape"], z["sites"]
+        scene = read_scene(sd)
+        fig, axes = plt.subplots(1, 3, figsize=(9, 3.2))
+        axes[0].imshow(scene.image, cmap="gray")
+        axes[1].imshow(safety, cmap="RdYlGn", vmin=0, vmax=255)
+        fy, fx = safety.shape[0] / shape[0], safety.shape[1] / shape[1]
+        for k, (sr, sc, _) in enumerate(sites):
+            axes[1].plot(sc * fx, sr * fy, "o", mfc="none", mec="blue", ms=10 if k == 0 else 6)
+        axes[2].imshow(scene.truth.safe, cmap="RdYlGn", vmin=0, vmax=1)
+        for ax, title in zip(axes, ("image", f"{r['method']}: safety, sites", "truth: safe"), strict=True):
+            ax.set_title(title, fontsize=9)
+            ax.axis("off")
+        caption = f"{sid}: p_safe_top1 {row.get('p_safe_top1', float('nan')):.3f}, " + (
+            f"false_safe_rate {row.get('false_safe_rate', float('nan')):.3f}, {row.get('status')}"
+        )
+        cards.append(
+            f"<figure><img alt='{html.escape(sid)}' src='{_png(fig)}'><figcaption>{html.escape(caption)}"
+        )
+        cards[-1] += "</figcaption></figure>"
+    name = html.escape(f"{r['method']} / {Path(r['_path']).name}")
+    return f"<h4>Gallery: {name}</h4><div class='gallery'>" + "".join(cards) + "</div>"
+
+
+def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, gallery: str | None = None) -> str:
+    """The page (module docstring); links are relative to ``out``'s folder when given."""
+    out_dir = Path(out).parent if out is not None else None
+    body = ["<h1>hdabench leaderboard</h1>"]
+    groups: dict[GroupKey, list[dict[str, Any]]] = _groups(rows)
+    for key, g in groups.items():
+        defs = _metrics_of(g)
+        cis = {}
+        n_scenes = 0
+        for r in g:
+            t = _scenes(r)
+            if t is not None and "p_safe_top1" in t:
+                cis[r["_path"]] = bootstrap_ci(t["p_safe_top1"].to_numpy(np.float64))
+                n_scenes = max(n_scenes, len(t))
+        body.append(f"<h2>{html.escape(key.title())}</h2>")
+        if n_scenes and n_scenes < FEW_SCENES:
+            body.append(
+                f"<p class='note'>{n_scenes} scenes are few: the bracket after p_safe_top1 is a bootstrap "
+                "95 % interval over scenes; where two methods' intervals overlap, this split does not show "
+                "that they differ.</p>"
+            )
+        body.append(_table(g, defs, cis))
+        if any(is_partial(r) for r in g):
+            body.append("<p><em>partial runs (a subset of the split) are listed last and not ranked</em></p>")
+        body.append("<h3>Breakdowns</h3>" + _breakdowns(g))
+        body.append("<h3>Runs</h3>" + _runs(g, out_dir))
+        body.append(_gallery(g, gallery))
+    return (
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>hdabench leaderboard</title>"
+        f"<style>{_CSS}</style></head><body>" + "".join(body) + f"<script>{_JS}</script></body></html>\n"
+    )

@@ -1,0 +1,87 @@
+"""The HTML leaderboard in a real headless Chromium (issue 14): it loads with no console
+errors, a click on a header reorders the rows, every figure and thumbnail has loaded, and
+every link resolves."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hdabench.leaderboard.html import bootstrap_ci
+
+from hdabench.cli import main
+from hdabench.evaluate import evaluate
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+
+
+def test_bootstrap_interval_brackets_the_mean_and_shrinks_with_more_scenes() -> None:
+    rng = np.random.default_rng(1)
+    few, many = rng.random(8), rng.random(800)
+    lo, hi = bootstrap_ci(few)
+    assert lo < few.mean() < hi
+    lo2, hi2 = bootstrap_ci(many)
+    assert hi2 - lo2 < (hi - lo) / 5
+    assert bootstrap_ci(few) == (lo, hi)  # fixed seed
+
+
+@pytest.fixture
+def page_file(eval_suite: Path, tmp_path: Path) -> Path:
+    results = tmp_path / "results"
+    for m in ("oracle", "random", "shadow"):
+        evaluate(m, str(eval_suite), "test", out=results, log=lambda s: None)
+    evaluate("random", str(eval_suite), "test", out=results, run="cut", limit=1, log=lambda s: None)
+    assert (results / "synth-moon-v1" / "random" / "default" / "maps").is_dir()
+    out = tmp_path / "site" / "leaderboard.html"
+    assert (
+        main(["leaderboard", str(results), "--format", "html", "--out", str(out), "--gallery", "random"]) == 0
+    )
+    return out
+
+
+def test_the_page_works_in_chromium(page_file: Path) -> None:
+    sync_api = pytest.importorskip(
+        "playwright.sync_api", reason="playwright is a test extra (pip install -e .[test])"
+    )
+    if not Path(CHROMIUM).is_file():
+        pytest.skip("Debian's chromium is not installed here: sudo apt-get install -y chromium")
+    text = page_file.read_text(encoding="utf-8")
+    assert "http://" not in text and "https://" not in text  # self-contained
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(
+            executable_path=CHROMIUM,
+            args=["--no-sandbox", "--disable-background-networking", "--disable-component-update"],
+        )
+        page = browser.new_page()
+        errors: list[str] = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(page_file.as_uri())
+        page.wait_for_load_state("load")
+        table = page.locator("table.sortable").first
+
+        col = table.locator("th").all_inner_texts().index("p_safe_top1 ↑") + 1
+
+        def values() -> list[float]:
+            cells = table.locator(f"tbody tr td:nth-child({col})")
+            return [float(c.get_attribute("data-v") or "nan") for c in cells.all()]
+
+        before = values()
+        header = table.locator("th", has_text="p_safe_top1")
+        header.click()
+        up = values()
+        header.click()
+        down = values()
+        assert up == sorted(up) and down == sorted(down, reverse=True) and len(up) == 4, (before, up, down)
+        assert up != before  # ranked best first, so ascending order moved the rows
+        images = page.evaluate("Array.from(document.images).map(i => i.complete && i.naturalWidth > 0)")
+        assert len(images) >= 3 and all(images)  # breakdown plots and the gallery's scenes
+        hrefs = page.evaluate(
+            "Array.from(document.querySelectorAll('a[href]')).map(a => a.getAttribute('href'))"
+        )
+        browser.close()
+    assert errors == []
+    assert hrefs and all((page_file.parent / h).is_file() for h in hrefs), hrefs
+    assert "partial runs" in text and "scenes are few" in text and "reproduce:" in text
