@@ -11,8 +11,9 @@ with no network. Per group of comparable runs (:mod:`.render`):
   and the safe-recall / false-safe-rate trade-off per method (per scene and mean);
 * for each run: method version, parameters, date, git hash, package versions, links to its
   ``run.json`` and ``scenes.csv`` (relative to the page), and the command that reproduces it;
-* a gallery for one method (``gallery``; default the best complete run that is not the
-  oracle): per scene the image, the method's safety map with its sites, and the truth.
+* a gallery for one method (``gallery``; where a group has no run of it, and by default,
+  the best complete run that is not the oracle): per scene the image, the method's safety
+  map with its sites, and the truth.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ N_BOOT = 2000
 
 _CSS = """
 body{font-family:system-ui,sans-serif;margin:1.5em;max-width:90em;color:#222}
-table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:.85em}
+table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:.85em;display:block;overflow-x:auto}
 th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}
 th{background:#eef;cursor:pointer;user-select:none}
 td:nth-child(2),td:nth-child(3),td:nth-child(5){text-align:left}
@@ -71,13 +72,16 @@ document.querySelectorAll('table.sortable').forEach(function(t){
 """
 
 
-def _png(fig: Any) -> str:
+def _png(fig: Any, jpeg: bool = False) -> str:
+    """A figure as a data URI: PNG (plots), or JPEG (image thumbnails, a tenth of the size)."""
     import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80, bbox_inches="tight")
+    fmt = "jpeg" if jpeg else "png"
+    extra = {"pil_kwargs": {"quality": 75}} if jpeg else {}
+    fig.savefig(buf, format=fmt, dpi=72 if jpeg else 80, bbox_inches="tight", **extra)
     plt.close(fig)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
+    return f"data:image/{fmt};base64," + base64.b64encode(buf.getvalue()).decode()
 
 
 def _scenes(r: dict[str, Any]) -> Any:
@@ -258,11 +262,7 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
     from hdabench.scene_io import read_scene
 
     done = [r for r in g if not is_partial(r)]
-    pick = (
-        [r for r in done if r.get("method") == method]
-        if method
-        else [r for r in done if r["method"] != "oracle"]
-    )
+    pick = [r for r in done if r.get("method") == method] or [r for r in done if r.get("method") != "oracle"]
     if not pick:
         return ""
     r = pick[0]
@@ -294,10 +294,8 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
         caption = f"{sid}: p_safe_top1 {row.get('p_safe_top1', float('nan')):.3f}, " + (
             f"false_safe_rate {row.get('false_safe_rate', float('nan')):.3f}, {row.get('status')}"
         )
-        cards.append(
-            f"<figure><img alt='{html.escape(sid)}' src='{_png(fig)}'><figcaption>{html.escape(caption)}"
-        )
-        cards[-1] += "</figcaption></figure>"
+        img = f"<img alt='{html.escape(sid)}' src='{_png(fig, jpeg=True)}'>"
+        cards.append(f"<figure>{img}<figcaption>{html.escape(caption)}</figcaption></figure>")
     name = html.escape(f"{r['method']} / {Path(r['_path']).name}")
     return f"<h4>Gallery: {name}</h4><div class='gallery'>" + "".join(cards) + "</div>"
 
