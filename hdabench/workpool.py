@@ -151,22 +151,25 @@ class WorkerPool:
         with status ``ok``, ``error`` (payload: the reason), ``timeout`` or ``crashed``."""
         queue = iter(jobs)
         nxt = next(queue, None)
+        finished: list[tuple[str, str, Any, float]] = []
+
+        def keep(key: str, status: str, payload: Any, t: float) -> None:
+            finished.append((key, status, payload, t))
+
         try:
             for _ in range(self.n):
                 self._start()
             while nxt is not None or any(w.job is not None for w in self.workers):
                 if self.init_error is not None:
                     break
-                for w in self.workers:  # hand out work to ready, idle workers
-                    if nxt is not None and w.ready and w.job is None:
-                        key, job = nxt
-                        try:
-                            w.conn.send(job)
-                        except (BrokenPipeError, OSError):
-                            continue  # it died; its sentinel will say so
-                        w.job, w.started = key, time.perf_counter()
-                        nxt = next(queue, None)
-                self._wait_once(done)
+                nxt = self._dispatch(nxt, queue)
+                finished.clear()
+                self._wait_once(keep)
+                # idle workers get their next job before the finished ones are scored, so
+                # scoring in this process overlaps the method's time
+                nxt = self._dispatch(nxt, queue)
+                for item in finished:
+                    done(*item)
             if self.init_error is not None:
                 while nxt is not None:
                     done(
@@ -175,6 +178,22 @@ class WorkerPool:
                     nxt = next(queue, None)
         finally:
             self.close()
+
+    def _dispatch(
+        self, nxt: tuple[str, Any] | None, queue: Iterator[tuple[str, Any]]
+    ) -> tuple[str, Any] | None:
+        """Hand the next jobs to ready, idle workers; the job after them (loaded now, while
+        the workers run)."""
+        for w in self.workers:
+            if nxt is not None and w.ready and w.job is None:
+                key, job = nxt
+                try:
+                    w.conn.send(job)
+                except (BrokenPipeError, OSError):
+                    continue  # it died; its sentinel will say so
+                w.job, w.started = key, time.perf_counter()
+                nxt = next(queue, None)
+        return nxt
 
     def _wait_once(self, done: Callable[[str, str, Any, float], None]) -> None:
         now = time.perf_counter()
