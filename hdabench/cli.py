@@ -153,6 +153,11 @@ def _build_parser() -> argparse.ArgumentParser:
         help="parallel method processes (0: all CPUs; capped at CPUs and scenes)",
     )
     e.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run the method on this Dask distributed cluster instead of local processes",
+    )
+    e.add_argument(
         "--timeout",
         type=float,
         default=300.0,
@@ -407,6 +412,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             lidar=args.lidar,
             model=args.model,
             timeout_s=args.timeout,
+            scheduler=args.scheduler,
         )
     finally:
         progress.close()

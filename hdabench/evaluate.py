@@ -124,7 +124,11 @@ def _worker_init(spec: str, params: dict[str, Any], blob: bytes | None, threads:
 
 def _worker_run(scene: Any) -> tuple[str, Any, float]:
     """Run the method on one scene: ('ok', Detection, seconds) or ('error', message, seconds)."""
-    method = _WORKER["method"]
+    return call_method(_WORKER["method"], scene)
+
+
+def call_method(method: Any, scene: Any) -> tuple[str, Any, float]:
+    """``method(scene)``, timed: ('ok', answer, seconds) or ('error', reason, seconds)."""
     t0 = time.perf_counter()
     try:
         out = method(scene)
@@ -212,6 +216,7 @@ def evaluate(
     retry_failed: bool = False,
     model: str | Path | None = None,
     timeout_s: float = DEFAULT_TIMEOUT_S,
+    scheduler: str | None = None,
 ) -> RunResult:
     """Evaluate a method on a suite split; resume an existing run of the same name
     (``retry_failed``: run its failed scenes again instead of keeping their failures).
@@ -221,7 +226,8 @@ def evaluate(
     (:func:`hdabench.fitting.fitted_model`); ``model`` reuses another run's fitted model.
     ``workers``: 0 = all CPUs, capped at the CPUs and the scenes to run. ``timeout_s``: a
     scene whose method runs longer fails with reason ``timeout`` (0 = no limit). Only one
-    process at a time may write a run folder (:class:`~hdabench.procs.FolderLock`)."""
+    process at a time may write a run folder (:class:`~hdabench.procs.FolderLock`).
+    ``scheduler``: run the method calls on that Dask cluster (:mod:`hdabench.cluster`)."""
     if split not in SPLITS:
         raise InputError(f"unknown split {split!r}; use one of {SPLITS}")
     if track not in TRACKS:
@@ -328,10 +334,11 @@ def evaluate(
             if progress:
                 progress(len(rows), len(ids))
 
-        _run_scenes(
+        executor = _run_scenes(
             todo, suite_ref, lm, blob, n_workers, cfg, record, log, track,
-            lidar if track == "lidar" else None, timeout_s or None, folder / "maps",
+            lidar if track == "lidar" else None, timeout_s or None, folder / "maps", scheduler,
         )  # fmt: skip
+        run_meta["executor"] = executor
 
         table = pd.DataFrame([rows[s] for s in ids])
         summary = _summary(table, run_meta, len(ids))
@@ -527,7 +534,8 @@ def _run_scenes(
     lidar=None,
     timeout_s=None,
     maps_dir=None,
-) -> None:  # type: ignore[no-untyped-def]
+    scheduler=None,
+) -> dict[str, Any]:  # type: ignore[no-untyped-def]
     """Run ``todo`` scenes on ``workers`` processes (:class:`~hdabench.workpool.WorkerPool`):
     a crash, a time-out or an answer that cannot be sent back fails only its scene."""
     threads = max(1, cpu_count() // workers)
@@ -549,7 +557,12 @@ def _run_scenes(
             log(f"scene {sid}: {payload}")
         record(_score(sid, suite_ref, "ok" if status == "ok" else "error", payload, t, cfg, maps_dir))
 
+    if scheduler:
+        from hdabench.cluster import run_on_cluster
+
+        return run_on_cluster(scheduler, jobs(), lm, blob, done, timeout_s, log)
     pool.run(jobs(), done)
+    return {"kind": "local", "workers": workers}
 
 
 def _mp_context(lidar: bool = False):  # type: ignore[no-untyped-def]

@@ -1,0 +1,125 @@
+"""Evaluation on a Dask cluster (issue 14): the same rows as the local pool, on a
+LocalCluster and on separate scheduler and worker processes, one of which is killed
+mid-run; resume across executors."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from hdabench.evaluate import evaluate
+
+distributed = pytest.importorskip(
+    "distributed", reason="dask.distributed is a test extra (pip install -e .[test])"
+)
+METHODS = Path(__file__).parent / "methods" / "misbehaving.py"
+VOLATILE = ["time_s", "time_per_mpx_s"]
+
+
+def _rows(folder: Path) -> pd.DataFrame:
+    t = pd.read_csv(folder / "scenes.csv", keep_default_na=False).set_index("scene").sort_index()
+    return t.drop(columns=VOLATILE)
+
+
+def test_a_local_cluster_gives_the_local_rows_and_resumes_across_executors(
+    eval_suite: Path, tmp_path: Path
+) -> None:
+    local = evaluate("random", str(eval_suite), "all", workers=2, out=tmp_path / "a", log=lambda m: None)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as c:
+        on = evaluate(
+            "random",
+            str(eval_suite),
+            "all",
+            out=tmp_path / "b",
+            scheduler=c.scheduler_address,
+            log=lambda m: None,
+        )
+        pd.testing.assert_frame_equal(_rows(local.folder), _rows(on.folder))
+        skip = {"time_per_scene_s", "time_per_mpx_s"}
+        assert {k: v for k, v in local.summary.items() if k not in skip} == {
+            k: v for k, v in on.summary.items() if k not in skip
+        }
+        run = json.loads((on.folder / "run.json").read_text())
+        assert run["executor"]["kind"] == "dask" and run["executor"]["workers"] == 2
+        # started locally (3 scenes), finished on the cluster: the rows of one uninterrupted run
+        evaluate("random", str(eval_suite), "all", out=tmp_path / "c", limit=3, log=lambda m: None)
+        mixed = evaluate(
+            "random",
+            str(eval_suite),
+            "all",
+            out=tmp_path / "c",
+            scheduler=c.scheduler_address,
+            log=lambda m: None,
+        )
+        pd.testing.assert_frame_equal(_rows(local.folder), _rows(mixed.folder))
+        # a file method is shipped as its source; a hostile answer fails only its scene
+        bad = evaluate(
+            f"{METHODS}:hostile", str(eval_suite), "all", out=tmp_path / "d", scheduler=c.scheduler_address,
+            timeout_s=5, log=lambda m: None,
+        )  # fmt: skip
+        t = pd.read_csv(bad.folder / "scenes.csv", keep_default_na=False)
+        assert (t["status"] == "ok").sum() == 4 and len(t) == 8
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_a_worker_killed_mid_run_costs_a_retry_not_a_row(
+    eval_suite: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    dask = Path(sys.executable).parent / "dask"
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "HDABENCH_TEST_SLEEP": "1.5"}
+    quiet = {
+        "env": env,
+        "stdout": subprocess.DEVNULL,
+        "stderr": subprocess.DEVNULL,
+        "start_new_session": True,
+    }
+    scheduler = [str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]
+    procs = [subprocess.Popen(scheduler, **quiet)]  # type: ignore[call-overload]
+    try:
+        time.sleep(2.0)
+        for _ in range(2):
+            worker = [str(dask), "worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"]
+            procs.append(subprocess.Popen(worker, **quiet))  # type: ignore[call-overload]
+        client = distributed.Client(addr, timeout=30)
+        client.wait_for_workers(2, timeout=60)
+        client.close()
+        monkeypatch.setenv("HDABENCH_TEST_SLEEP", "1.5")
+        import threading
+
+        def kill_one() -> None:
+            time.sleep(3.0)  # mid-run: each scene takes 1.5 s, 8 scenes on 2 workers
+            os.killpg(procs[1].pid, signal.SIGKILL)
+
+        threading.Thread(target=kill_one, daemon=True).start()
+        res = evaluate(
+            f"{METHODS}:sleeper", str(eval_suite), "all", out=tmp_path, scheduler=addr, log=lambda m: None
+        )
+        t = pd.read_csv(res.folder / "scenes.csv", keep_default_na=False)
+        assert len(t) == 8 and t["scene"].is_unique and (t["status"] == "ok").all(), t[
+            ["scene", "status", "reason"]
+        ]
+        assert procs[1].poll() is not None  # the killed worker is gone
+    finally:
+        for p in procs:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
