@@ -49,7 +49,7 @@ def test_ranking_groups_and_formats(tmp_path, capsys):
     assert "### other [test]" in md and "### s1 [test]" in md
     csv = render(collect([tmp_path]), "csv")
     assert csv.splitlines()[0].startswith("suite,suite_sha256,split,track,metrics_version")
-    assert "<table>" in render(collect([tmp_path]), "html")
+    assert "<table class='sortable'>" in render(collect([tmp_path]), "html")
     assert main(["leaderboard", str(tmp_path), "--format", "csv"]) == 0
     assert "gamma" in capsys.readouterr().out
     with pytest.raises(InputError, match=r"no summary\.json"):
