@@ -191,6 +191,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--run", default="default", help="run name of each variant's evaluation")
     sw.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="method parameter")
     sw.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS", help="per-scene time limit")
+    sw.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="evaluate the variants on a Dask cluster")
 
     lb = sub.add_parser("leaderboard", parents=[quiet], help="rank evaluated methods")
     lb.add_argument("results", nargs="*", default=["results"], help="result folders")
@@ -488,7 +489,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     log = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
     res = sweep(
         args.method, args.suite, args.split, args.over, args.out, args.run, args.workers,
-        _parse_params(args.param), log, args.timeout,
+        _parse_params(args.param), log, args.timeout, args.scheduler,
     )  # fmt: skip
     if not args.quiet:
         print((res.folder / "sweep.md").read_text(encoding="utf-8"), end="")

@@ -171,8 +171,10 @@ def sweep(
     params: dict[str, Any] | None = None,
     log: Callable[[str], None] = print,
     timeout_s: float = 300.0,
+    scheduler: str | None = None,
 ) -> SweepResult:
-    """Evaluate ``method`` on every variant of ``over`` (module docstring)."""
+    """Evaluate ``method`` on every variant of ``over`` (module docstring); ``scheduler``: the
+    evaluations run on that Dask cluster (the variants are built here)."""
     from hdabench.evaluate import SPLITS, evaluate, open_suite
 
     if split not in SPLITS or split == "all":
@@ -184,8 +186,9 @@ def sweep(
         log(f"{factor} = {v:g} {FACTORS[factor]}: variant suite")
         folder = build_variant(base, split, factor, v, workers, log)
         res = evaluate(
-            method, str(folder), split, workers, out, run, params=params, log=log, timeout_s=timeout_s
-        )
+            method, str(folder), split, workers, out, run, params=params, log=log, timeout_s=timeout_s,
+            scheduler=scheduler,
+        )  # fmt: skip
         s = res.summary
         numbers = {k: x for k, x in s.items() if isinstance(x, int | float) and not isinstance(x, bool)}
         head = {"factor": factor, "value": v, "unit": FACTORS[factor], "suite": s["suite"]}
