@@ -130,6 +130,10 @@ def _build_parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--frames", type=int, help="descent frames per scene of a sequence suite (2-50; default 20)"
     )
+    b.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT",
+        help="build the scenes on this Dask cluster (its workers must see --out / the data dir)",
+    )  # fmt: skip
 
     e = sub.add_parser("eval", parents=[quiet], help="evaluate a method on a suite")
     e.add_argument("method", help="registered name, entry point, module:attr, or file.py[:attr]")
@@ -368,6 +372,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
             log=progress.log,
             progress=progress,
             frames=args.frames,
+            scheduler=args.scheduler,
         )
     finally:
         progress.close()

@@ -174,3 +174,23 @@ def run_on_cluster(
         return {"kind": "dask", "scheduler": address, "workers": n}
     finally:
         client.close()
+
+
+def map_on_cluster(
+    address: str, fn: Callable[..., Any], jobs: list[tuple[Any, ...]], log: Callable[[str], None]
+) -> Iterator[Any]:
+    """``fn(*job)`` for every job on the cluster, results as they finish (a lost worker's
+    jobs run again elsewhere; a job that fails raises here, as it would locally)."""
+    from distributed import as_completed
+
+    client = connect(address)
+    try:
+        log(f"building on the Dask cluster at {address}")
+        run_id = uuid.uuid4().hex[:12]
+        futures = [
+            client.submit(fn, *job, key=f"hdabench-{run_id}-{i}", pure=False) for i, job in enumerate(jobs)
+        ]
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()

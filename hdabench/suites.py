@@ -271,11 +271,15 @@ def build_suite(
     progress: Callable[[int, int], None] | None = None,
     _override: dict[str, Any] | None = None,
     frames: int | None = None,
+    scheduler: str | None = None,
 ) -> Path:
     """Build (or resume) suite ``name`` into ``out`` (default: the data dir); return its folder.
 
     ``workers``: 0 = all CPUs, capped at the CPUs and the scenes to build. One process at a
     time builds a folder (:class:`~hdabench.procs.FolderLock`); workers die with it.
+    ``scheduler``: build the scenes on that Dask cluster, whose workers write them into the
+    suite folder (which they must see: the same machine or a shared file system); a scene
+    is a pure function of its spec, so the suite's sha256 is the local build's.
 
     ``frames`` changes the descent frames per scene of a sequence suite (its folder in the
     data dir is then ``NAME-framesN``). ``_override`` replaces SuiteDef fields (tests build
@@ -316,7 +320,14 @@ def build_suite(
         done = len(specs) - len(todo)
         if progress:
             progress(done, len(specs))
-        if todo:
+        if todo and scheduler:
+            from hdabench.cluster import map_on_cluster
+
+            for _ in map_on_cluster(scheduler, _build_one, [(spec, str(scenes_dir)) for spec in todo], log):
+                done += 1
+                if progress:
+                    progress(done, len(specs))
+        elif todo:
             n_workers = resolve_workers(workers, len(todo), log)
             if n_workers == 1:
                 for spec in todo:

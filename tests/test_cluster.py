@@ -123,3 +123,17 @@ def test_a_worker_killed_mid_run_costs_a_retry_not_a_row(
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(p.pid, signal.SIGKILL)
             p.wait()
+
+
+def test_a_suite_built_on_a_cluster_is_the_local_suite(tmp_path: Path) -> None:
+    from hdabench.suites import build_suite
+
+    local = build_suite("synth-moon-tiny", tmp_path / "local", log=lambda m: None)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as c:
+        remote = build_suite(
+            "synth-moon-tiny", tmp_path / "dask", scheduler=c.scheduler_address, log=lambda m: None
+        )
+    sha = [json.loads((f / "suite.json").read_text())["sha256"] for f in (local, remote)]
+    assert sha[0] == sha[1]
