@@ -83,7 +83,8 @@ def open_suite(ref: str) -> SuiteRef:
         raise InputError(f"{meta_path}: not valid JSON ({err})") from None
     if not meta.get("complete"):
         raise InputError(
-            f"suite {ref!r} in {folder} is incomplete; finish it with: hdabench build {meta.get('name')}"
+            f"suite {ref!r} in {folder} is incomplete; finish it with: hdabench build "
+            f"{meta.get('built_from') or meta.get('name')} --seed {meta.get('seed')} --out {folder}"
         )
     return SuiteRef(meta["name"], folder, meta)
 

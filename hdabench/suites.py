@@ -189,10 +189,13 @@ def get_suite(name: str) -> SuiteDef:
     return SUITES[name]
 
 
-def _suite_header(d: SuiteDef, seed: int) -> dict[str, Any]:
+def _suite_header(d: SuiteDef, seed: int, name: str | None = None) -> dict[str, Any]:
+    """suite.json's fixed part; ``name`` (default the definition's) differs for a build with
+    another seed or frame count, which is another suite (``built_from`` names the definition)."""
     return {
         "format": FORMAT,
-        "name": d.name,
+        "name": name or d.name,
+        "built_from": d.name,
         "description": d.description,
         "generator": GENERATOR,
         "generator_version": __version__,
@@ -298,10 +301,9 @@ def build_suite(
         suffix = f"-frames{frames}"
     resolve_workers(workers, 1)  # refuses a bad count before anything is written
     s = d.seed if seed is None else seed
-    folder = (
-        Path(out) if out is not None else suite_dir((name if seed is None else f"{name}-seed{s}") + suffix)
-    )
-    header = _suite_header(d, s)
+    own_name = (name if seed is None or s == d.seed else f"{name}-seed{s}") + suffix
+    folder = Path(out) if out is not None else suite_dir(own_name)
+    header = _suite_header(d, s, own_name)
     _check_out_dir(folder, header)
     with FolderLock(folder, "suite"):  # one builder per suite folder
         scenes_dir = folder / "scenes"

@@ -60,6 +60,9 @@ def test_build_is_deterministic_and_seed_changes_it(tmp_path):
     other = build_suite("synth-moon-v1", tmp_path / "c", seed=99, _override=small)
     c = json.loads((other / "suite.json").read_text())
     assert c["seed"] == 99
+    # another seed is another suite, with a name of its own (results and leaderboards keep it apart)
+    assert c["name"] == "synth-moon-v1-seed99" and c["built_from"] == "synth-moon-v1"
+    assert a["name"] == "synth-moon-v1"
     first = {s["id"]: s["scene_sha256"] for s in a["scenes"]}
     assert all(first.get(s["id"]) != s["scene_sha256"] for s in c["scenes"])
 
