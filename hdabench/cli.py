@@ -188,7 +188,8 @@ def _build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--split", default="test", choices=("train", "val", "test"), help="scenes to vary")
     sw.add_argument(
         "--over", required=True, metavar="FACTOR=V1,V2,...",
-        help="the factor and its values: sun_elevation (deg) or noise (camera read noise, electrons)",
+        help="the factor and its values: sun_elevation (deg), noise (camera read noise, electrons) "
+        "or gsd (image pixel size, m)",
     )  # fmt: skip
     sw.add_argument("--workers", type=int, default=1, help="parallel processes (0: all CPUs)")
     sw.add_argument("--out", default="results", help="results root")

@@ -10,7 +10,11 @@ with it the safety of landers that treat shadow as a hazard, follows the new sun
 Factors (:data:`FACTORS`):
 
 * ``sun_elevation`` (deg above the horizon; the sun's azimuth is kept);
-* ``noise``: the camera's read noise (electrons; the default camera has 20 e-).
+* ``noise``: the camera's read noise (electrons; the default camera has 20 e-);
+* ``gsd``: the image's ground sample distance (m, at least the scene's): the image is
+  rendered on the scene grid as before, averaged over ``gsd``-sized pixels and resampled
+  back onto the scene grid (bilinear), as a camera from higher up would see it; the grid,
+  the terrain and the whole truth are unchanged.
 
 Each variant is a suite of its own (``<suite>-<factor><value>``, with ``variant_of`` in its
 ``suite.json``), built once into ``<data dir>/sweeps/<suite>-<sha256[:12]>/<factor>=<value>``
@@ -37,7 +41,7 @@ from hdabench.errors import InputError
 from hdabench.paths import data_dir
 from hdabench.procs import FolderLock, process_pool, resolve_workers
 
-FACTORS = {"sun_elevation": "deg", "noise": "e-"}
+FACTORS = {"sun_elevation": "deg", "noise": "e-", "gsd": "m"}
 SHOWN = ("p_safe_top1", "false_safe_rate", "safe_recall", "auc")
 
 
@@ -64,6 +68,8 @@ def parse_over(text: str) -> tuple[str, list[float]]:
         raise InputError(f"--over {text!r}: sun elevations must be in (0, 90) deg")
     if name == "noise" and not all(v >= 0 for v in values):
         raise InputError(f"--over {text!r}: read noise must be >= 0 electrons")
+    if name == "gsd" and not all(v > 0 for v in values):
+        raise InputError(f"--over {text!r}: a ground sample distance must be > 0 m")
     return name, values
 
 
@@ -102,16 +108,36 @@ def _variant_scene(job: tuple[Any, int, str, float, str, str]) -> str:
     sensor = None
     if factor == "sun_elevation":
         spec = dataclasses.replace(spec, sun_elevation_deg=value)
-    else:
+    elif factor == "noise":
         sensor = Sensor(read_noise_e=value)
+    elif value < spec.gsd_m * (1 - 1e-9):
+        raise InputError(f"--over gsd={value:g}: finer than the scene's {spec.gsd_m:g} m grid")
     spec = dataclasses.replace(spec, suite=name)
     scene, _ = generate_scene_albedo(spec, attempt_of=attempt, sensor=sensor)
     prov = dataclasses.replace(scene.provenance, params={**scene.provenance.params, factor: value})
     scene = dataclasses.replace(scene, provenance=prov)
+    if factor == "gsd":
+        image = coarser_image(scene.image, value / spec.gsd_m)
+        scene = dataclasses.replace(scene, input=dataclasses.replace(scene.input, image=image))
     final = Path(scenes_dir) / scene.id
     if not (final / "scene.json").exists():
         write_scene(scene, Path(scenes_dir))
     return scene.id
+
+
+def coarser_image(image: Any, factor: float) -> Any:
+    """``image`` as seen with pixels ``factor`` times larger, back on its own grid: area mean
+    over the coarse pixels, then bilinear resampling (``factor`` 1 returns it unchanged)."""
+    import cv2
+    import numpy as np
+
+    if factor <= 1.0 + 1e-9:
+        return image
+    h, w = image.shape
+    small = cv2.resize(
+        image, (max(1, round(w / factor)), max(1, round(h / factor))), interpolation=cv2.INTER_AREA
+    )
+    return np.asarray(cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR), np.float32)
 
 
 def build_variant(

@@ -54,7 +54,30 @@ def test_a_sun_sweep_keeps_the_terrain_and_changes_the_sun(
 
 
 def test_bad_factors_are_refused() -> None:
-    for bad in ("gsd=1,2", "sun_elevation=", "sun_elevation=5,5", "sun_elevation=95", "noise=-1", "noise"):
+    for bad in ("alt=1,2", "sun_elevation=", "sun_elevation=5,5", "sun_elevation=95", "noise=-1", "noise"):
         with pytest.raises(InputError, match="--over"):
             parse_over(bad)
     assert parse_over("noise=0,40") == ("noise", [0.0, 40.0])
+    assert parse_over("gsd=0.1,0.4") == ("gsd", [0.1, 0.4])
+    with pytest.raises(InputError, match="> 0 m"):
+        parse_over("gsd=0")
+
+
+def test_a_gsd_variant_blurs_the_image_and_keeps_the_truth(
+    eval_suite: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from hdabench.sweep import build_variant
+
+    monkeypatch.setenv("HDABENCH_DATA", str(tmp_path / "data"))
+    base = open_suite(str(eval_suite))
+    sid = base.scene_ids("test")[0]
+    s0 = read_scene(base.folder / "scenes" / sid)
+    with pytest.raises(InputError, match="finer than the scene"):
+        build_variant(base, "test", "gsd", s0.gsd_m / 2, 1, lambda m: None)
+    v = open_suite(str(build_variant(base, "test", "gsd", s0.gsd_m * 4, 1, lambda m: None)))
+    s4 = read_scene(v.folder / "scenes" / v.scene_ids("test")[0])
+    np.testing.assert_array_equal(s0.truth.safe, s4.truth.safe)  # the whole truth is kept
+    np.testing.assert_array_equal(s0.truth.shadow, s4.truth.shadow)
+    assert s4.shape == s0.shape and s4.gsd_m == s0.gsd_m
+    hf = lambda im: float(np.abs(np.diff(im, axis=1)).mean())  # noqa: E731 - high-frequency content
+    assert hf(s4.image) < 0.6 * hf(s0.image)  # coarser pixels: less fine detail
