@@ -649,7 +649,7 @@ def _on_sigterm(signum: int, frame: object) -> None:
 
 
 MAX_MESSAGE = 400  # characters of an error message (a parser may quote a whole file)
-_WRITE_ERRNOS = {errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM}
+_ACCESS_ERRNOS = {errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM}
 
 
 def _one_line(text: str) -> str:
@@ -691,18 +691,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
-    except (PermissionError, NotADirectoryError, FileExistsError, IsADirectoryError, OSError) as err:
-        if not isinstance(
-            err, (PermissionError, NotADirectoryError, FileExistsError, IsADirectoryError)
-        ) and (err.errno not in _WRITE_ERRNOS):
-            raise
-        where = err.filename or "the output"
-        what = {
+    except OSError as err:  # where an output or input path cannot be used
+        placed = {
             NotADirectoryError: "a part of the path is a file, not a folder",
             FileExistsError: "a file is in the way",
             IsADirectoryError: "a folder is in the way",
-        }.get(type(err), err.strerror or type(err).__name__)
-        print(f"hdabench: error: cannot write {where}: {what} (choose another --out)", file=sys.stderr)
+        }
+        where = err.filename or "the output"
+        if type(err) in placed:
+            print(
+                f"hdabench: error: cannot write {where}: {placed[type(err)]} (choose another --out)",
+                file=sys.stderr,
+            )
+        elif err.errno in _ACCESS_ERRNOS:
+            print(f"hdabench: error: cannot access {where}: {err.strerror}", file=sys.stderr)
+        else:
+            raise
         return 2
     finally:
         if old_term is not None:

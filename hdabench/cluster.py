@@ -76,13 +76,9 @@ def _task(
 ) -> bytes:
     """One scene on a worker: the pickled ('ok'|'error', answer or reason, seconds)."""
     from hdabench.evaluate import call_method
+    from hdabench.workpool import pickled_result
 
-    result = call_method(_method_here(key, spec, params, blob, source), scene)
-    try:
-        return pickle.dumps(result)
-    except Exception as err:  # the answer itself is at fault
-        reason = f"method returned an answer that cannot be pickled ({type(err).__name__}: {err})"
-        return pickle.dumps(("error", reason, result[2]))
+    return pickled_result(call_method(_method_here(key, spec, params, blob, source), scene))
 
 
 def connect(address: str) -> Any:

@@ -294,9 +294,9 @@ def evaluate(
         "git": _git_hash(),
         "hdabench_version": __version__,
     }
-    if model is not None and not hasattr(lm.method, "fit"):
-        raise InputError(f"--model: method {lm.name} is not fitted (it has no fit()), so it has no model")
     if model is not None:  # refused before anything is written
+        if not hasattr(lm.method, "fit"):
+            raise InputError(f"--model: method {lm.name} is not fitted (it has no fit()), so it has no model")
         other_run_model(Path(model), lm, str(suite_ref.meta["sha256"]))
     with FolderLock(folder, "run"):
         done_rows = _check_resume(folder, run_meta)
@@ -539,15 +539,6 @@ def _run_scenes(
 ) -> dict[str, Any]:  # type: ignore[no-untyped-def]
     """Run ``todo`` scenes on ``workers`` processes (:class:`~hdabench.workpool.WorkerPool`):
     a crash, a time-out or an answer that cannot be sent back fails only its scene."""
-    threads = max(1, cpu_count() // workers)
-    pool = WorkerPool(
-        workers,
-        _mp_context(lidar is not None),
-        _worker_init,
-        (lm.spec, lm.user_params, blob, threads),
-        _worker_run,
-        timeout_s,
-    )
 
     def jobs() -> Any:
         for sid in todo:
@@ -562,6 +553,9 @@ def _run_scenes(
         from hdabench.cluster import run_on_cluster
 
         return run_on_cluster(scheduler, jobs(), lm, blob, done, timeout_s, log)
+    threads = max(1, cpu_count() // workers)
+    initargs = (lm.spec, lm.user_params, blob, threads)
+    pool = WorkerPool(workers, _mp_context(lidar is not None), _worker_init, initargs, _worker_run, timeout_s)
     pool.run(jobs(), done)
     return {"kind": "local", "workers": workers}
 

@@ -73,7 +73,7 @@ def parse_over(text: str) -> tuple[str, list[float]]:
     return name, values
 
 
-def _spec_of(scene_dir: Path, meta: dict[str, Any]) -> tuple[Any, int]:
+def _spec_of(scene_dir: Path) -> tuple[Any, int]:
     """The SceneSpec a synthetic scene was made from, and its attempt number."""
     from hdabench.scene_io import read_scene
     from hdabench.suites import MARS_CLASSES, MOON_CLASSES
@@ -155,7 +155,7 @@ def build_variant(
     ids = base.scene_ids(split)
     jobs = []
     for sid in ids:
-        spec, attempt = _spec_of(base.folder / "scenes" / sid, base.meta)
+        spec, attempt = _spec_of(base.folder / "scenes" / sid)
         jobs.append((spec, attempt, factor, value, name, str(folder / "scenes")))
     with FolderLock(folder, "suite"):
         (folder / "scenes").mkdir(parents=True, exist_ok=True)

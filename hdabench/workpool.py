@@ -33,6 +33,16 @@ from hdabench.procs import die_with_parent
 Runner = Callable[[Any], tuple[str, Any, float]]
 
 
+def pickled_result(result: tuple[str, Any, float]) -> bytes:
+    """A (status, answer, seconds) result as bytes; an answer that cannot be pickled becomes
+    an error of its scene (used by the local workers and by Dask tasks alike)."""
+    try:
+        return pickle.dumps(result)
+    except Exception as err:  # the answer itself is at fault
+        reason = f"method returned an answer that cannot be pickled ({type(err).__name__}: {err})"
+        return pickle.dumps(("error", reason, result[2]))
+
+
 def _worker_main(
     conn: Connection, init: Callable[..., None], initargs: tuple[Any, ...], run: Runner, parent: int
 ) -> None:
@@ -53,17 +63,7 @@ def _worker_main(
             return
         if job is None:
             return
-        result = run(job)
-        try:
-            data = pickle.dumps(result)
-        except Exception as err:
-            data = pickle.dumps(
-                (
-                    "error",
-                    f"method returned an answer that cannot be pickled ({type(err).__name__}: {err})",
-                    result[2],
-                )
-            )
+        data = pickled_result(run(job))
         try:
             conn.send_bytes(data)
         except (BrokenPipeError, OSError):

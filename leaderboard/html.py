@@ -85,13 +85,22 @@ def _png(fig: Any, jpeg: bool = False) -> str:
 
 
 def _scenes(r: dict[str, Any]) -> Any:
-    """The run's per-scene table (None if it has none)."""
+    """The run's per-scene table (None if it has none), read once per page (the table, the
+    breakdowns and the gallery all use it; callers never modify it)."""
     import pandas as pd
 
-    f = Path(r["_path"]) / "scenes.csv"
-    if not f.is_file():
-        return None
-    return pd.read_csv(f, dtype={"scene": str, "reason": str}, keep_default_na=False, na_values={"": [""]})
+    path = r["_path"]
+    if path not in _TABLES:
+        f = Path(path) / "scenes.csv"
+        _TABLES[path] = (
+            pd.read_csv(f, dtype={"scene": str, "reason": str}, keep_default_na=False, na_values={"": [""]})
+            if f.is_file()
+            else None
+        )
+    return _TABLES[path]
+
+
+_TABLES: dict[str, Any] = {}  # scenes.csv by run folder, for the page being rendered
 
 
 def _suite_scenes(r: dict[str, Any]) -> dict[str, dict[str, Any]]:
@@ -302,6 +311,7 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
 
 def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, gallery: str | None = None) -> str:
     """The page (module docstring); links are relative to ``out``'s folder when given."""
+    _TABLES.clear()
     out_dir = Path(out).parent if out is not None else None
     body = ["<h1>hdabench leaderboard</h1>"]
     groups: dict[GroupKey, list[dict[str, Any]]] = _groups(rows)

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pytest
@@ -34,41 +35,27 @@ def _rows(folder: Path) -> pd.DataFrame:
 def test_a_local_cluster_gives_the_local_rows_and_resumes_across_executors(
     eval_suite: Path, tmp_path: Path
 ) -> None:
-    local = evaluate("random", str(eval_suite), "all", workers=2, out=tmp_path / "a", log=lambda m: None)
+    def run(method: str, out: str, **kw: object) -> Any:
+        return evaluate(method, str(eval_suite), "all", out=tmp_path / out, log=lambda m: None, **kw)
+
+    local = run("random", "a", workers=2)
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as c:
-        on = evaluate(
-            "random",
-            str(eval_suite),
-            "all",
-            out=tmp_path / "b",
-            scheduler=c.scheduler_address,
-            log=lambda m: None,
-        )
+        on = run("random", "b", scheduler=c.scheduler_address)
         pd.testing.assert_frame_equal(_rows(local.folder), _rows(on.folder))
         skip = {"time_per_scene_s", "time_per_mpx_s"}
         assert {k: v for k, v in local.summary.items() if k not in skip} == {
             k: v for k, v in on.summary.items() if k not in skip
         }
-        run = json.loads((on.folder / "run.json").read_text())
-        assert run["executor"]["kind"] == "dask" and run["executor"]["workers"] == 2
+        meta = json.loads((on.folder / "run.json").read_text())
+        assert meta["executor"]["kind"] == "dask" and meta["executor"]["workers"] == 2
         # started locally (3 scenes), finished on the cluster: the rows of one uninterrupted run
-        evaluate("random", str(eval_suite), "all", out=tmp_path / "c", limit=3, log=lambda m: None)
-        mixed = evaluate(
-            "random",
-            str(eval_suite),
-            "all",
-            out=tmp_path / "c",
-            scheduler=c.scheduler_address,
-            log=lambda m: None,
-        )
+        run("random", "c", limit=3)
+        mixed = run("random", "c", scheduler=c.scheduler_address)
         pd.testing.assert_frame_equal(_rows(local.folder), _rows(mixed.folder))
         # a file method is shipped as its source; a hostile answer fails only its scene
-        bad = evaluate(
-            f"{METHODS}:hostile", str(eval_suite), "all", out=tmp_path / "d", scheduler=c.scheduler_address,
-            timeout_s=5, log=lambda m: None,
-        )  # fmt: skip
+        bad = run(f"{METHODS}:hostile", "d", scheduler=c.scheduler_address, timeout_s=5)
         t = pd.read_csv(bad.folder / "scenes.csv", keep_default_na=False)
         assert (t["status"] == "ok").sum() == 4 and len(t) == 8
 
