@@ -196,7 +196,9 @@ def _build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--run", default="default", help="run name of each variant's evaluation")
     sw.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="method parameter")
     sw.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS", help="per-scene time limit")
-    sw.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="evaluate the variants on a Dask cluster")
+    sw.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="build and evaluate the variants on a Dask cluster"
+    )
 
     lb = sub.add_parser("leaderboard", parents=[quiet], help="rank evaluated methods")
     lb.add_argument("results", nargs="*", default=["results"], help="result folders")
@@ -263,6 +265,14 @@ def _build_parser() -> argparse.ArgumentParser:
         help="COLMAP text model of the frames (cameras.txt, images.txt; poses in the DEM CRS; flight order)",
     )  # fmt: skip
     ig.add_argument("--out", required=True, help="suite folder")
+    ig.add_argument(
+        "--workers", type=int, default=1,
+        help="parallel processes making the tiles' scenes (0: all CPUs; default 1: one tile in memory)",
+    )  # fmt: skip
+    ig.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT",
+        help="make the tiles' scenes on this Dask cluster (its workers must see the products and --out)",
+    )  # fmt: skip
 
     tl = sub.add_parser("tiles", parents=[quiet], help="labelled training tiles of a suite")
     tl.add_argument("suite", help="suite name or folder (built or ingested)")
@@ -458,6 +468,8 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         split_seed=args.split_seed,
         frames_dir=args.frames,
         poses_dir=args.poses,
+        workers=args.workers,
+        scheduler=args.scheduler,
     )
     return 0
 

@@ -21,6 +21,11 @@ method, same scoring): the tests compare them value by value.
   reason ``timeout`` (Dask cannot kill a running task: its worker finishes it and the
   result is dropped).
 
+``build``, ``ingest`` and ``sweep`` variants use :func:`map_on_cluster`: one task per scene
+that writes the scene into the suite folder (which the workers must see), whose result the
+main process gathers in its own order; a scene is a pure function of its spec, so the
+suite's sha256 is the local one.
+
 Resume is the executor's business only through the rows: a run started locally resumes
 on a cluster and the other way round (the executor is recorded in ``run.json``, outside
 the run's identity).
@@ -37,7 +42,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from hdabench.errors import InputError
+from hdabench.errors import HdabenchError, InputError
 
 _LOADED: dict[str, Any] = {}
 
@@ -173,20 +178,36 @@ def run_on_cluster(
 
 
 def map_on_cluster(
-    address: str, fn: Callable[..., Any], jobs: list[tuple[Any, ...]], log: Callable[[str], None]
-) -> Iterator[Any]:
-    """``fn(*job)`` for every job on the cluster, results as they finish (a lost worker's
-    jobs run again elsewhere; a job that fails raises here, as it would locally)."""
+    address: str,
+    fn: Callable[..., Any],
+    jobs: list[tuple[Any, ...]],
+    log: Callable[[str], None],
+    shared: Any = None,
+) -> Iterator[tuple[int, Any]]:
+    """``(i, fn(*jobs[i]))`` for every job on the cluster, as they finish (a lost worker's
+    jobs run again elsewhere; a job that fails raises here, as it would locally; one that
+    killed every worker it ran on is one clear error). With ``shared``, it is sent to every
+    worker once and each call is ``fn(shared, *job)``."""
     from distributed import as_completed
+    from distributed.scheduler import KilledWorker
 
     client = connect(address)
     try:
-        log(f"building on the Dask cluster at {address}")
+        log(f"running on the Dask cluster at {address}")
         run_id = uuid.uuid4().hex[:12]
-        futures = [
-            client.submit(fn, *job, key=f"hdabench-{run_id}-{i}", pure=False) for i, job in enumerate(jobs)
-        ]
+        head = () if shared is None else (client.scatter(shared, broadcast=True, hash=False),)
+        futures = {
+            client.submit(fn, *head, *job, key=f"hdabench-{run_id}-{i}", pure=False): i
+            for i, job in enumerate(jobs)
+        }
         for fut in as_completed(futures):
-            yield fut.result()
+            try:
+                result = fut.result()
+            except KilledWorker:
+                raise HdabenchError(
+                    f"the cluster at {address} lost every worker that ran job {futures[fut] + 1} of "
+                    f"{len(jobs)} ({getattr(fn, '__name__', fn)}): a worker out of memory, or killed"
+                ) from None
+            yield futures[fut], result
     finally:
         client.close()

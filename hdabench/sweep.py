@@ -141,9 +141,17 @@ def coarser_image(image: Any, factor: float) -> Any:
 
 
 def build_variant(
-    base: Any, split: str, factor: str, value: float, workers: int, log: Callable[[str], None]
+    base: Any,
+    split: str,
+    factor: str,
+    value: float,
+    workers: int,
+    log: Callable[[str], None],
+    scheduler: str | None = None,
 ) -> Path:
-    """The variant suite of ``base``'s ``split`` with ``factor`` = ``value`` (built if needed)."""
+    """The variant suite of ``base``'s ``split`` with ``factor`` = ``value`` (built if needed:
+    on ``workers`` local processes, or on the Dask cluster at ``scheduler``, whose workers
+    must see the data dir)."""
     from hdabench.suites import scene_hash
 
     name = f"{base.name}-{factor}{value:g}"
@@ -160,7 +168,13 @@ def build_variant(
     with FolderLock(folder, "suite"):
         (folder / "scenes").mkdir(parents=True, exist_ok=True)
         n = resolve_workers(workers, len(jobs), log)
-        if n == 1:
+        if scheduler:
+            from hdabench.cluster import map_on_cluster
+
+            made = [""] * len(jobs)
+            for i, sid in map_on_cluster(scheduler, _variant_scene, [(j,) for j in jobs], log):
+                made[i] = sid
+        elif n == 1:
             made = [_variant_scene(j) for j in jobs]
         else:
             from multiprocessing import get_context
@@ -200,7 +214,7 @@ def sweep(
     scheduler: str | None = None,
 ) -> SweepResult:
     """Evaluate ``method`` on every variant of ``over`` (module docstring); ``scheduler``: the
-    evaluations run on that Dask cluster (the variants are built here)."""
+    variants are built and evaluated on that Dask cluster (its workers must see the data dir)."""
     from hdabench.evaluate import SPLITS, evaluate, open_suite
 
     if split not in SPLITS or split == "all":
@@ -210,7 +224,7 @@ def sweep(
     rows = []
     for v in values:
         log(f"{factor} = {v:g} {FACTORS[factor]}: variant suite")
-        folder = build_variant(base, split, factor, v, workers, log)
+        folder = build_variant(base, split, factor, v, workers, log, scheduler)
         res = evaluate(
             method, str(folder), split, workers, out, run, params=params, log=log, timeout_s=timeout_s,
             scheduler=scheduler,

@@ -15,7 +15,8 @@ without one, rendered from the DEM (lunar-Lambert, cast shadows) with the produc
 geometry when the label has it, else the ``--sun-*`` options. Provenance records the
 product ids, the sha256 of every source file, the window and the tile's centre
 latitude/longitude. The folder gets a ``suite.json`` like a built suite, so
-``hdabench eval METHOD --suite DIR`` runs on it.
+``hdabench eval METHOD --suite DIR`` runs on it. The tiles' scenes are made here, on a
+local process pool or on a Dask cluster (:mod:`.ingest_tiles`), with the same result.
 """
 
 from __future__ import annotations
@@ -32,8 +33,18 @@ from typing import Any
 import numpy as np
 import rasterio
 from hdabench.loaders.dem import open_dem
-from hdabench.loaders.product import ProductInfo, lat_lon
-from hdabench.loaders.sequence import Sequence, frames_seeing, read_sequence
+from hdabench.loaders.ingest_tiles import (
+    CACHE_MB,
+    GENERATOR,
+    Opened,
+    ProductWork,
+    TileResult,
+    px,
+    run_tiles,
+    suite_entry,
+)
+from hdabench.loaders.product import ProductInfo
+from hdabench.loaders.sequence import Sequence, read_sequence
 from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
@@ -42,32 +53,22 @@ from hdabench.loaders.tiling import (
     TileSpec,
     grid_tiles,
     open_ortho,
-    ortho_tile,
-    read_tile,
     true_spacing,
     warp_tiles,
 )
-from numpy.typing import NDArray
 
 from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import InputError, did_you_mean
 from hdabench.landers import LanderProfile, get_lander
-from hdabench.memory import release_freed_memory
-from hdabench.procs import FolderLock
-from hdabench.render.nadir import RENDERER_VERSION, render_nadir
-from hdabench.render.shadows import cast_shadows
-from hdabench.scene import FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
-from hdabench.scene_io import sha256_file, write_scene
+from hdabench.procs import FolderLock, resolve_workers
+from hdabench.render.nadir import RENDERER_VERSION
+from hdabench.scene_io import sha256_file
 from hdabench.suites import TERRAIN_CLASSES
-from hdabench.synth.augment import augment_dem
 from hdabench.synth.terrain import TerrainClass
-from hdabench.truth import compute_truth
-from hdabench.truth.compute import DEFINITION_VERSIONS, footprint_grid
+from hdabench.truth.compute import footprint_grid
 
-GENERATOR = "hdabench.loaders.ingest"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
-CACHE_MB = 16  # GDAL block cache during an ingest: a few blocks around one tile window
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,8 @@ def ingest(
     split_seed: int = 0,
     frames_dir: str | Path | None = None,
     poses_dir: str | Path | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> IngestReport:
     """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring);
     ``bbox`` (west, south, east, north; deg) limits it to part of each product. ``name``
@@ -151,7 +154,11 @@ def ingest(
     fractions summing to 1) assigns scenes to splits by a permutation seeded with
     ``split_seed``; without it every scene is in the test split. ``frames_dir`` and
     ``poses_dir`` attach a descent sequence (:mod:`hdabench.loaders.sequence`) to every tile
-    that at least two of its frames see (tiles no frame pair sees are left out)."""
+    that at least two of its frames see (tiles no frame pair sees are left out).
+
+    ``workers`` processes make the tiles' scenes (0: all CPUs), or the Dask cluster at
+    ``scheduler`` does, whose workers must see the products and ``out`` at the same paths;
+    the scenes are the same either way (:mod:`.ingest_tiles`)."""
     if (frames_dir is None) != (poses_dir is None):
         raise InputError("--frames and --poses go together: the frames and the COLMAP model of their poses")
     if frames_dir is not None and len(products) != 1:
@@ -163,6 +170,7 @@ def ingest(
         raise InputError(f"--splits needs three fractions train,val,test that sum to 1, got {splits}")
     if name is not None and not _NAME.match(name):
         raise InputError(f"--name {name!r}: use 1-64 of [A-Za-z0-9._-], starting alphanumeric")
+    resolve_workers(workers, 1)  # refuses a bad count before anything is read
     if tile < 32:
         raise InputError(f"--tile must be at least 32 px, got {tile}")
     if not 0 <= overlap < tile:
@@ -179,7 +187,18 @@ def ingest(
     # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
     # memory grows with the product. A few tiles' worth is all windowed reads need.
     with rasterio.Env(GDAL_CACHEMAX=CACHE_MB):
-        return _ingest([str(p) for p in products], Path(out), opts, log, _Naming(name, splits, split_seed))
+        return _ingest(
+            [str(p) for p in products], Path(out), opts, log, _Naming(name, splits, split_seed),
+            _Run(workers, scheduler),
+        )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Run:
+    """Who makes the scenes (never part of what they are)."""
+
+    workers: int
+    scheduler: str | None
 
 
 @dataclass(frozen=True)
@@ -203,8 +222,9 @@ class _Naming:
 
 
 def _ingest(
-    products: list[str], folder: Path, opts: IngestOptions, log: Callable[[str], None], naming: _Naming
-) -> IngestReport:
+    products: list[str], folder: Path, opts: IngestOptions, log: Callable[[str], None], naming: _Naming,
+    run: _Run,
+) -> IngestReport:  # fmt: skip
     if (folder / "suite.json").exists():
         meta = json.loads((folder / "suite.json").read_text(encoding="utf-8"))
         if meta.get("generator") != GENERATOR:
@@ -222,7 +242,7 @@ def _ingest(
     ortho = open_ortho(opts.image) if opts.image else None
     try:
         with FolderLock(folder, "suite"):  # one writer per suite folder
-            return _write_suite(products, folder, plans, opts, ortho, log, naming)
+            return _write_suite(products, folder, plans, opts, ortho, log, naming, run)
     finally:
         if ortho is not None:
             ortho.src.close()
@@ -230,7 +250,7 @@ def _ingest(
 
 def _write_suite(
     products: list[str], folder: Path, plans: list[_Plan], opts: IngestOptions, ortho: Ortho | None,
-    log: Callable[[str], None], naming: _Naming,
+    log: Callable[[str], None], naming: _Naming, run: _Run,
 ) -> IngestReport:  # fmt: skip
     """Write every product's scenes and the suite.json (all checks done)."""
     image_sha = sha256_file(Path(opts.image)) if opts.image else None
@@ -246,7 +266,7 @@ def _write_suite(
             stem = f"{stem}-{n_product}"
         stems.add(stem)
         got, n_skipped, n_resumed, n_feat = _product_scenes(
-            plan, n_product, stem, opts, ortho, image_sha, scenes_dir, log
+            plan, n_product, stem, opts, ortho, image_sha, scenes_dir, log, run
         )
         entries += got
         skipped += n_skipped
@@ -303,106 +323,40 @@ def _write_suite(
 
 def _product_scenes(
     plan: _Plan, n_product: int, stem: str, opts: IngestOptions, ortho: Ortho | None,
-    image_sha: str | None, scenes_dir: Path, log: Callable[[str], None],
+    image_sha: str | None, scenes_dir: Path, log: Callable[[str], None], run: _Run,
 ) -> tuple[list[dict[str, Any]], int, int, int]:  # fmt: skip
-    """Write the scenes of one product; returns their suite entries and the counts of
-    no-data tiles skipped, of scenes an earlier run had already made, and of the craters
-    and rocks ``--augment`` added to them."""
-    entries: list[dict[str, Any]] = []
-    skipped = resumed = features = unseen = 0
+    """Write the scenes of one product (:mod:`.ingest_tiles`); returns their suite entries in
+    tile order and the counts of no-data tiles skipped, of scenes an earlier run had already
+    made, and of the craters and rocks ``--augment`` added to them."""
     with open_dem(plan.product, opts.gsd_m, kind=None) as source:
-        src, info, phys = source.src, source.info, source.phys
         image_info = ortho.info if ortho is not None else None
-        elev, az, sun_source = _sun(info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
+        elev, az, sun_source = _sun(source.info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
         defaults = [f"{what} {v:g} deg" for what, v in (("elevation", elev), ("azimuth", az))
                     if sun_source[what] == "default"]  # fmt: skip
         if defaults:
             log(f"{plan.product}: no sun geometry in the label(s); using the default sun "
                 f"{', '.join(defaults)} (set --sun-elevation / --sun-azimuth)")  # fmt: skip
-        hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(src, plan.product)}
-        key = opts.key(hashes, n_product, (elev, az), image_sha)
-        terrain = "real" if opts.terrain is None else f"real+{opts.terrain.name}"
+        hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(source.src, plan.product)}
+        work = ProductWork(
+            plan, n_product, stem, opts, opts.key(hashes, n_product, (elev, az), image_sha), hashes,
+            (elev, az), sun_source, tuple(s for s in (source.info.product_id, Path(plan.product).name) if s),
+            str(scenes_dir),
+        )  # fmt: skip
+        results: dict[int, TileResult] = {}
         for k, spec in enumerate(plan.tiles):
-            sid = f"{stem}-r{spec.row:05d}-c{spec.col:05d}"
-            done = _done_entry(scenes_dir / sid, key, spec, elev)
+            done = _done_entry(scenes_dir / work.scene_id(spec), work.key, spec, elev)
             if done is not None:
-                entries.append(done[0])
-                features += done[1]
-                resumed += 1
-                continue
-            dem = read_tile(src, phys, plan.grid, spec, plan.mode)
-            if float(np.mean(~np.isfinite(dem))) > opts.max_nodata:
-                skipped += 1
-                continue
-            if opts.sequence is not None:
-                cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
-                if frames_seeing(opts.sequence, cx, cy, float(np.nanmedian(dem))) < 2:
-                    unseen += 1
-                    continue
-            params = {
-                "ingest_key": key, "source_sha256": hashes, "window": [_px(v) for v in spec.window],
-                "tiling": plan.mode, "source_gsd_m": plan.source_gsd, "image": opts.image,
-                "renderer": None if ortho is not None else RENDERER_VERSION,
-                "sun_source": sun_source,
-            }  # fmt: skip
-            sources = tuple(s for s in (info.product_id, Path(plan.product).name) if s)
-            rng = np.random.default_rng([opts.seed, n_product, k])
-            scene = _tile_scene(sid, dem, spec, plan, opts, ortho, (elev, az), sources, params, rng)
-            entries.append(_entry(write_scene(scene, scenes_dir), terrain, elev))
-            features += len(scene.craters) + len(scene.rocks)
-            del scene, dem
-            release_freed_memory()
-    if unseen:
-        log(f"{plan.product}: {unseen} tiles left out: fewer than two frames of the sequence see them")
-    return entries, skipped, resumed, features
-
-
-def _tile_scene(
-    sid: str, read: NDArray[np.float64], spec: TileSpec, plan: _Plan, opts: IngestOptions,
-    ortho: Ortho | None, sun: tuple[float, float], sources: tuple[str, ...], params: dict[str, Any],
-    rng: np.random.Generator,
-) -> Scene:  # fmt: skip
-    """One tile's scene: augmented DEM and labels, truth, cast shadow, image, position."""
-    elev, az = sun
-    gsd = plan.out_gsd
-    craters, rocks, aug = FeatureTable.empty(), FeatureTable.empty(), None
-    dem = read.astype(np.float32)
-    if opts.terrain is not None:
-        terrain, ranges = augment_dem(read, gsd, plan.source_gsd, opts.terrain, rng)
-        dem, craters, rocks = terrain.dem_m, terrain.craters, terrain.rocks
-        aug = {
-            "terrain_class": opts.terrain.name, "crater_d_m": ranges.crater_d_m,
-            "rock_d_m": ranges.rock_d_m, "n_craters": len(craters.x), "n_rocks": len(rocks.x),
-        }  # fmt: skip
-    t = compute_truth(dem, gsd, opts.lander, opts.definition)
-    filled = np.where(np.isfinite(dem), dem, np.nanmedian(dem)).astype(np.float64)
-    shadow = cast_shadows(filled, gsd, 90.0 - elev, az) & np.isfinite(dem)
-    img = (
-        ortho_tile(ortho, spec.transform, spec.crs, dem.shape)
-        if ortho is not None
-        else render_nadir(filled, gsd, 90.0 - elev, az, shadow, rng)
-    )
-    cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
-    lat, lon = lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
-    return Scene(
-        input=SceneInput(
-            id=sid, body=plan.grid.body, gsd_m=float(gsd), crs_wkt=spec.crs.to_wkt(),
-            transform=tuple(spec.transform)[:6], sun=Sun(90.0 - elev, az), image=img, lander=opts.lander.name,
-            frames=opts.sequence.frames if opts.sequence is not None else (),
-        ),
-        truth=TruthLayers(dem, t.slope_deg, t.roughness_m, shadow, t.valid, t.safe, opts.lander.name,
-                          DEFINITION_VERSIONS[opts.definition]),
-        craters=craters, rocks=rocks,
-        provenance=Provenance(
-            GENERATOR, __version__, opts.seed if opts.terrain is not None else None, sources=sources,
-            params={**params, "center_lat_deg": lat, "center_lon_deg": lon, "augment": aug},
-        ),
-    )  # fmt: skip
-
-
-def _px(v: float) -> float | int:
-    """A window coordinate in source posts: an int when whole."""
-    return round(v) if abs(v - round(v)) < 1e-9 else round(v, 6)
+                results[k] = (k, "done", done[0], done[1])
+        todo = [k for k in range(len(plan.tiles)) if k not in results]
+        opened = Opened(source.src, source.phys, ortho)
+        for result in run_tiles(work, todo, opened, run.workers, run.scheduler, log):
+            results[result[0]] = result
+    entries = [r[2] for _, r in sorted(results.items()) if r[2] is not None]
+    count = {what: sum(r[1] == what for r in results.values()) for what in ("done", "nodata", "unseen")}
+    if count["unseen"]:
+        log(f"{plan.product}: {count['unseen']} tiles left out: fewer than two frames of the sequence "
+            "see them")  # fmt: skip
+    return entries, count["nodata"], count["done"], sum(r[3] for r in results.values())
 
 
 def _sun(
@@ -425,17 +379,6 @@ def _sun(
     return elev, az, {"elevation": elev_from, "azimuth": az_from}
 
 
-def _entry(d: Path, terrain: str, elev: float) -> dict[str, Any]:
-    """The suite.json entry of a written scene folder."""
-    return {
-        "id": d.name,
-        "split": "test",
-        "terrain": terrain,
-        "sun_elevation_deg": elev,
-        "scene_sha256": hashlib.sha256((d / "scene.json").read_bytes()).hexdigest(),
-    }
-
-
 def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> tuple[dict[str, Any], int] | None:
     """The entry of a scene an earlier run of the same ingest finished and the number of
     craters and rocks it was augmented with, else None (a scene is written atomically, so
@@ -445,13 +388,13 @@ def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> tuple[dict[st
         params = meta["provenance"]["params"]
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    if params.get("ingest_key") != key or params.get("window") != [_px(v) for v in spec.window]:
+    if params.get("ingest_key") != key or params.get("window") != [px(v) for v in spec.window]:
         return None
     aug = params.get("augment")
     if not isinstance(aug, dict):
-        return _entry(d, "real", elev), 0
+        return suite_entry(d, "real", elev), 0
     n = int(aug.get("n_craters", 0)) + int(aug.get("n_rocks", 0))
-    return _entry(d, f"real+{aug['terrain_class']}", elev), n
+    return suite_entry(d, f"real+{aug['terrain_class']}", elev), n
 
 
 def _source_files(src: Any, product: str | Path) -> list[str]:

@@ -124,3 +124,49 @@ def test_a_suite_built_on_a_cluster_is_the_local_suite(tmp_path: Path) -> None:
         )
     sha = [json.loads((f / "suite.json").read_text())["sha256"] for f in (local, remote)]
     assert sha[0] == sha[1]
+
+
+def test_an_ingest_and_sweep_variants_made_on_a_cluster_are_the_local_ones(
+    eval_suite: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import numpy as np
+    from conftest import write_dem
+    from hdabench.loaders.ingest import ingest
+
+    from hdabench.demo import example_dem
+    from hdabench.evaluate import open_suite
+    from hdabench.sweep import build_variant
+
+    z = example_dem(128, 1.0, seed=5).astype(np.float32)
+    z[:40, :40] = -9999.0
+    dem = write_dem(tmp_path / "dem1m.tif", z, gsd=1.0, nodata=-9999.0)
+    kw: dict[str, Any] = {"tile": 128, "target_gsd_m": 0.25, "augment": "rocky-mare", "seed": 3}
+    kw |= {"max_nodata": 0.3, "log": lambda m: None}
+    local = ingest([dem], tmp_path / "local", **kw)
+    base = open_suite(str(eval_suite))
+    monkeypatch.setenv("HDABENCH_DATA", str(tmp_path / "data-local"))
+    local_variant = build_variant(base, "test", "sun_elevation", 7.0, 1, lambda m: None)
+    import dask
+
+    with (
+        dask.config.set({"distributed.scheduler.allowed-failures": 0}),
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as c,
+    ):
+        remote = ingest([dem], tmp_path / "dask", scheduler=c.scheduler_address, **kw)
+        monkeypatch.setenv("HDABENCH_DATA", str(tmp_path / "data-dask"))
+        remote_variant = build_variant(
+            base, "test", "sun_elevation", 7.0, 1, lambda m: None, scheduler=c.scheduler_address
+        )
+        # a job that kills its worker (each time: no retry allowed here) is one clear error
+        from hdabench.cluster import map_on_cluster
+        from hdabench.errors import HdabenchError
+
+        with pytest.raises(HdabenchError, match="lost every worker that ran job 1 of 1"):
+            list(map_on_cluster(c.scheduler_address, os._exit, [(1,)], lambda m: None))
+    assert remote.scenes == local.scenes and remote.skipped_nodata == local.skipped_nodata
+    sha = [json.loads((tmp_path / d / "suite.json").read_text())["sha256"] for d in ("local", "dask")]
+    assert sha[0] == sha[1]
+    vsha = [json.loads((f / "suite.json").read_text()) for f in (local_variant, remote_variant)]
+    assert vsha[0]["sha256"] == vsha[1]["sha256"] and vsha[0]["scenes"] == vsha[1]["scenes"]

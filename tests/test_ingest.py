@@ -160,3 +160,28 @@ def test_upsampling_more_than_10x_warns(tmp_path):
     logs: list[str] = []
     ingest([dem], tmp_path / "s", tile=256, target_gsd_m=0.08, log=logs.append)
     assert any("upsamples" in m and "posts 12x" in m for m in logs), logs
+
+
+def _augmented_ingest(tmp_path, out, **kw):
+    """A 1 m DEM with a no-data corner, resampled to 0.25 m and augmented: every tile's
+    scene draws craters, rocks and image noise from its own seeded stream."""
+    z = example_dem(128, 1.0, seed=5).astype(np.float32)
+    z[:40, :40] = -9999.0
+    dem = write_dem(tmp_path / "dem1m.tif", z, gsd=1.0, nodata=-9999.0)
+    return ingest(
+        [dem], tmp_path / out, tile=128, target_gsd_m=0.25, augment="rocky-mare", seed=3,
+        max_nodata=0.3, log=lambda m: None, **kw,
+    )  # fmt: skip
+
+
+def test_parallel_ingest_makes_the_sequential_suite(tmp_path):
+    one = _augmented_ingest(tmp_path, "one")
+    two = _augmented_ingest(tmp_path, "two", workers=2)
+    meta = [json.loads((tmp_path / d / "suite.json").read_text()) for d in ("one", "two")]
+    assert two.scenes == one.scenes and two.skipped_nodata == one.skipped_nodata > 0
+    assert meta[0]["sha256"] == meta[1]["sha256"]  # every layer of every scene identical
+    s = read_scene(tmp_path / "two" / "scenes" / two.scenes[0])
+    assert len(s.rocks.x) > 0 and s.provenance.params["augment"]["n_rocks"] == len(s.rocks.x)
+    with pytest.raises(InputError, match="--workers"):
+        _augmented_ingest(tmp_path, "bad", workers=-1)
+    assert not (tmp_path / "bad").exists()
