@@ -301,9 +301,9 @@ def _build_parser() -> argparse.ArgumentParser:
     inf.add_argument("--json", action="store_true", help="one JSON object")
 
     ls = sub.add_parser(
-        "list", parents=[quiet], help="list known landers, suites, methods, recipes, terrains"
+        "list", parents=[quiet], help="list known landers, suites, methods, recipes, terrains, lidars"
     )
-    ls.add_argument("what", choices=("landers", "suites", "methods", "recipes", "terrains"))
+    ls.add_argument("what", choices=("landers", "suites", "methods", "recipes", "terrains", "lidars"))
     ls.add_argument("--landers", help="TOML file of extra lander profiles")
 
     d = sub.add_parser(
@@ -606,6 +606,14 @@ def _cmd_list(args: argparse.Namespace) -> int:
         for name, path in builtin_recipes().items():
             items = load_recipe(path)
             print(f"{name:<16} {len(items)} products, {sum(i.size for i in items) / 1e6:.1f} MB")
+        return 0
+    if args.what == "lidars":
+        from hdabench.lidar import lidar_profiles
+
+        print(f"{'name':<24} {'model':<11} {'range_m':>7} {'off_nadir':>9} {'sigma_m':>7} {'post_m':>6}")
+        for lp in lidar_profiles().values():
+            print(f"{lp.name:<24} {lp.model:<11} {lp.altitude_m:>7g} {lp.off_nadir_deg:>9g} "
+                  f"{lp.range_sigma_m:>7g} {lp.post_spacing_m:>6g}")  # fmt: skip
         return 0
     if args.what == "suites":
         from hdabench.suites import SUITES

@@ -488,9 +488,10 @@ def save_map(path: Path, det: Any) -> None:
 
 
 def _lidar_meta(name: str) -> dict[str, Any]:
-    from hdabench.lidar import VERSION, get_lidar
+    from hdabench.lidar import get_lidar
 
-    return {"version": VERSION, **get_lidar(name).to_dict()}
+    prof = get_lidar(name)
+    return {"version": prof.version, **prof.to_dict()}
 
 
 def _lidar_input(suite_ref: SuiteRef, scene_id: str, lidar: str) -> Any:

@@ -10,6 +10,10 @@ vertically). Posts the terrain hides from the line of sight (occlusion gaps, fou
 cast-shadow test along the view direction) and a random ``dropout_fraction`` of beams
 return nothing. The posts are gridded back onto the scene grid bilinearly; a cell next to
 a post without return is NaN. Noise and dropouts are seeded per scene.
+
+That is the ``parallel`` model (version ``lidar-1``). A profile with ``model =
+"perspective"`` casts the beams from one sensor position onto the terrain mesh instead
+(:mod:`hdabench.lidar_cast`, version ``lidar-perspective-1``).
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from hdabench.tomlfile import builtin_profiles
 
 VERSION = "lidar-1"
 _FIELDS = ("array_px", "range_sigma_m", "altitude_m", "ifov_mrad", "off_nadir_deg", "dropout_fraction")
+MODELS = ("parallel", "perspective")
 
 
 @dataclass(frozen=True)
@@ -43,6 +48,7 @@ class LidarProfile:
     dropout_fraction: float
     description: str = ""
     sources: dict[str, str] = field(default_factory=dict, hash=False, compare=False)
+    model: str = "parallel"  # or "perspective" (module docstring)
 
     def __post_init__(self) -> None:
         ok = (
@@ -51,6 +57,15 @@ class LidarProfile:
         )  # fmt: skip
         if not ok:
             raise InputError(f"lidar profile {self.name!r}: a value is out of range ({self})")
+        if self.model not in MODELS:
+            raise InputError(f"lidar profile {self.name!r}: model must be one of {', '.join(MODELS)}")
+
+    @property
+    def version(self) -> str:
+        """The version of the sensor model this profile uses."""
+        from hdabench import lidar_cast
+
+        return VERSION if self.model == "parallel" else lidar_cast.VERSION
 
     @property
     def post_spacing_m(self) -> float:
@@ -58,13 +73,16 @@ class LidarProfile:
         return self.altitude_m * self.ifov_mrad * 1e-3
 
     def to_dict(self) -> dict[str, object]:
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "sources"}
+        """The profile as recorded in run.json (``model`` only where it is not the original
+        parallel one, so the runs made before it existed keep their identity)."""
+        skip = {"sources"} | ({"model"} if self.model == "parallel" else set())
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
 
 
 def lidar_profiles() -> dict[str, LidarProfile]:
     """The built-in lidar profiles by name."""
     out = {}
-    for name, kw in builtin_profiles("lidars.toml", _FIELDS, "lidar profile").items():
+    for name, kw in builtin_profiles("lidars.toml", _FIELDS, "lidar profile", optional=("model",)).items():
         kw["array_px"] = int(kw["array_px"])
         kw.update({k: float(kw[k]) for k in _FIELDS[1:]})
         out[name] = LidarProfile(**kw)
@@ -94,6 +112,10 @@ def simulate_dem(
     rng: np.random.Generator,
 ) -> NDArray[np.float32]:
     """The lidar DEM of the truth ``dem_m`` (m, NaN = no data) on the same grid (module docstring)."""
+    if profile.model == "perspective":
+        from hdabench.lidar_cast import cast_dem
+
+        return cast_dem(dem_m, gsd_m, profile, view_azimuth_deg, rng)
     z = np.asarray(dem_m, np.float64)
     h, w = z.shape
     hidden = ~np.isfinite(z)

@@ -20,10 +20,13 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
         raise InputError(f"{p}: not a valid TOML {what} ({err})") from None
 
 
-def builtin_profiles(resource: str, fields: tuple[str, ...], what: str) -> dict[str, dict[str, Any]]:
+def builtin_profiles(
+    resource: str, fields: tuple[str, ...], what: str, optional: tuple[str, ...] = ()
+) -> dict[str, dict[str, Any]]:
     """The tables of a built-in profile file (``hdabench/data/<resource>``) by name, each as
-    keyword arguments: ``name``, ``description``, the ``fields`` and ``sources`` (the note of
-    every field from its ``[NAME.sources]`` table, "assumed" where it has none)."""
+    keyword arguments: ``name``, ``description``, the ``fields``, those of the ``optional``
+    fields a table has, and ``sources`` (the note of every field from its
+    ``[NAME.sources]`` table, "assumed" where it has none)."""
     from importlib import resources
 
     raw = tomllib.loads(resources.files("hdabench").joinpath(f"data/{resource}").read_text(encoding="utf-8"))
@@ -37,6 +40,7 @@ def builtin_profiles(resource: str, fields: tuple[str, ...], what: str) -> dict[
             "name": name,
             "description": str(tab.get("description", "")),
             **{k: tab[k] for k in fields},
+            **{k: tab[k] for k in optional if k in tab},
             "sources": {k: notes.get(k, "assumed") for k in fields},
         }
     return out

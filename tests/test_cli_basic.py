@@ -43,6 +43,12 @@ def test_list_terrains(capsys):
     assert "rocky-mare" in text and "mars-rocky" in text and " mars " in text
 
 
+def test_list_lidars(capsys):
+    assert main(["list", "lidars"]) == 0
+    text = capsys.readouterr().out
+    assert "alhat-perspective-lidar  perspective" in text and "alhat-flash-lidar        parallel" in text
+
+
 @pytest.mark.parametrize(
     "argv, needles",
     [

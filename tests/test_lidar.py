@@ -101,3 +101,68 @@ def test_lidar_track_end_to_end(eval_suite: Path, tmp_path: Path) -> None:
     # a method on the 2d track gets no lidar DEM
     two_d = evaluate("alhat", str(eval_suite), "test", 1, tmp_path / "r", run="2d", log=lambda m: None)
     assert two_d.all_failed and "--track lidar" in two_d.first_failure()
+
+
+def _clean(name: str = "alhat-perspective-lidar", **kw: float):  # type: ignore[no-untyped-def]
+    return dataclasses.replace(get_lidar(name), **{"range_sigma_m": 0.0, "dropout_fraction": 0.0, **kw})
+
+
+def test_perspective_lidar_geometry_is_exact_on_planes() -> None:
+    """Beams cast from the sensor's pose and gridded back give a plane's heights exactly (a
+    beam placed wrong would show as a height error on the tilted plane)."""
+    p = get_lidar("alhat-perspective-lidar")
+    assert p.model == "perspective" and p.version == "lidar-perspective-1"
+    assert p.to_dict()["model"] == "perspective" and "model" not in get_lidar("alhat-flash-lidar").to_dict()
+    flat = np.zeros((300, 300))
+    d = simulate_dem(flat, 0.1, _clean(), 270.0, np.random.default_rng(0))
+    assert np.isfinite(d[3:-3, 3:-3]).all() and float(np.nanmax(np.abs(d))) < 2e-3
+    yy, xx = np.mgrid[0:300, 0:300] * 0.1
+    plane = 0.5 * xx - 0.2 * yy  # 28 deg of slope
+    for az in (0.0, 135.0, 290.0):
+        d = simulate_dem(plane, 0.1, _clean(), az, np.random.default_rng(0))
+        inner = d[5:-5, 5:-5]
+        assert np.isfinite(inner).mean() > 0.99, az
+        assert float(np.nanmax(np.abs(inner - plane[5:-5, 5:-5]))) < 2e-3, az
+
+
+def test_perspective_lidar_noise_and_occlusion() -> None:
+    flat = np.zeros((400, 400))
+    # range noise sigma along a beam 30 deg off nadir is sigma cos(30) vertically; a cell takes
+    # the barycentric mean of three returns, whose weights (uniform in the triangle) have
+    # E[sum w^2] = 3 x 1/6 = 1/2, so the gridded noise is sigma cos(30) / sqrt(2)
+    noisy = _clean(range_sigma_m=0.05)
+    d = simulate_dem(flat, 0.1, noisy, 270.0, np.random.default_rng(1))
+    assert abs(float(np.nanmean(d))) < 0.002
+    assert float(np.nanstd(d)) == pytest.approx(0.05 * np.cos(np.radians(30)) / np.sqrt(2), rel=0.04)
+    again = simulate_dem(flat, 0.1, noisy, 270.0, np.random.default_rng(1))
+    np.testing.assert_array_equal(d, again)  # seeded
+    # a 5 m wall seen from the east at 30 deg off nadir hides 5 x tan(30) = 2.9 m west of it
+    wall = flat.copy()
+    wall[:, 200:205] = 5.0
+    d3 = simulate_dem(wall, 0.1, _clean(), 90.0, np.random.default_rng(2))
+    assert np.isnan(d3[10:390, 172:200]).all()
+    assert np.isfinite(d3[10:390, 150:166]).all() and np.isfinite(d3[10:390, 206:390]).all()
+    np.testing.assert_allclose(d3[10:390, 201:204], 5.0, atol=2e-3)  # the wall's top is seen
+    # dropouts and no-data cells return nothing
+    holes = flat.copy()
+    holes[100:150, 100:150] = np.nan
+    d4 = simulate_dem(holes, 0.1, _clean(dropout_fraction=0.05), 270.0, np.random.default_rng(3))
+    assert np.isnan(d4[102:148, 102:148]).all() and 0.5 < np.isfinite(d4).mean() < 0.97
+    with pytest.raises(InputError, match="beams"):
+        simulate_dem(flat, 0.1, _clean(ifov_mrad=0.001), 270.0, np.random.default_rng(0))
+
+
+def test_lidar_track_with_the_perspective_profile(eval_suite: Path, tmp_path: Path) -> None:
+    import json
+
+    runs = {lidar: evaluate("alhat", str(eval_suite), "test", 1, tmp_path / "r", run=lidar, track="lidar",
+                            lidar=lidar, log=lambda m: None)
+            for lidar in ("alhat-perspective-lidar", "alhat-flash-lidar")}  # fmt: skip
+    res = runs["alhat-perspective-lidar"]
+    assert res.summary["n_failed"] == 0
+    # the two sensor models of one lidar see the same terrain: the same hazards, nearly
+    assert abs(res.summary["auc"] - runs["alhat-flash-lidar"].summary["auc"]) < 0.05, [
+        r.summary["auc"] for r in runs.values()
+    ]
+    meta = json.loads((res.folder / "run.json").read_text())
+    assert meta["lidar"]["version"] == "lidar-perspective-1" and meta["lidar"]["model"] == "perspective"
