@@ -182,10 +182,13 @@ class Posada:
     """Reference HDA pipeline of the seed thesis (Posada 2020): 2D map, 3D map, fusion.
 
     ``version`` 2 adds the 3D branch; on the 2d track (``branches`` resolving to ``2d``)
-    its answers are those of version 1.
+    its answers are those of version 1. ``version`` 3 runs the bundle adjustment on one
+    thread: with two Ceres threads the 3D branch's results varied from run to run in the
+    fifth decimal (seen on synth-moon-descent-v1); now a rerun gives the same rows. The 2D
+    answers are unchanged.
     """
 
-    version = "2"
+    version = "3"
 
     def __init__(self, **params: Any) -> None:
         self.config = PosadaConfig.from_params(params)

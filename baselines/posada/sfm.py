@@ -340,7 +340,7 @@ def bundle_adjust(
     opts.print_summary = False
     opts.ceres.loss_function_type = pycolmap.LossFunctionType.CAUCHY
     opts.ceres.solver_options.max_num_iterations = cfg.ba_iterations
-    opts.ceres.solver_options.num_threads = 2
+    opts.ceres.solver_options.num_threads = 1  # deterministic: 2 threads varied results run to run
     if cfg.ba_iterations > 0:
         config = pycolmap.BundleAdjustmentConfig()
         for k in range(len(frames)):
