@@ -251,8 +251,9 @@ def evaluate(
     ids = ids[:limit] if limit is not None else ids
     lm = load_method(method_spec, params)
     cfg = Scoring(hda_v1.MetricsConfig(), recon_v1.ReconConfig() if track in RECON_TRACKS else None)
-    folder = Path(out) / suite_ref.name / lm.name / (run if track == "2d" else f"{run}-{track}")
+    folder = Path(out) / suite_ref.name / lm.name / run_folder_name(run, track, lidar)
     run_meta = {
+        "run": run,
         "method": {
             "name": lm.name,
             "spec": lm.spec,
@@ -485,6 +486,17 @@ def save_map(path: Path, det: Any) -> None:
         np.savez_compressed(
             f_out, safety=np.round(small * 255).astype(np.uint8), shape=np.array([h, w]), sites=sites
         )
+
+
+def run_folder_name(run: str, track: str, lidar: str | None = DEFAULT_LIDAR) -> str:
+    """A run's folder under its method's: the run name, then ``-TRACK`` off the 2d track,
+    then ``-PROFILE`` for a lidar profile other than the default (so runs of one method with
+    two lidars never meet in one folder)."""
+    if track == "2d":
+        return run
+    if track == "lidar" and lidar not in (None, DEFAULT_LIDAR):
+        return f"{run}-{track}-{lidar}"
+    return f"{run}-{track}"
 
 
 def _lidar_meta(name: str) -> dict[str, Any]:

@@ -215,14 +215,17 @@ def _check_out_dir(out: Path, header: dict[str, Any]) -> None:
             meta = json.loads(meta_path.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise InputError(f"{meta_path}: not valid JSON ({err}); use another --out") from None
-        keys = ("format", "name", "generator_version", "seed", "size", "gsd_m", "lander", "truth_definition",
-                "frames", "frame_px")  # fmt: skip
+        # not generator_version: the scenes an older version made are rebuilt (_scene_ok)
+        keys = ("format", "name", "seed", "size", "gsd_m", "lander", "truth_definition", "frames", "frame_px")
         diff = [k for k in keys if meta.get(k) != header.get(k)]
         if diff:
             got = ", ".join(f"{k}={meta.get(k)!r}" for k in diff)
             raise InputError(f"{out} holds a different suite ({got}); choose another --out or delete it")
     elif out.exists() and any(p for p in out.iterdir() if not p.name.startswith(".")):
         raise InputError(f"{out} is not empty and holds no suite.json; choose an empty --out")
+
+
+STALE = "built by another generator version or spec"
 
 
 def _scene_ok(scene_dir: Path, spec: SceneSpec | DescentSpec) -> str | None:
@@ -238,7 +241,7 @@ def _scene_ok(scene_dir: Path, spec: SceneSpec | DescentSpec) -> str | None:
     have = {k: p.params.get(k) for k in want}
     seed = spec.scene.seed if isinstance(spec, DescentSpec) else spec.seed
     if p.generator_version != __version__ or p.seed != seed or have != want:
-        return "built by another generator version or spec"
+        return STALE
     return None
 
 
@@ -312,13 +315,18 @@ def build_suite(
         write_text_atomic(folder / "suite.json", json.dumps({**header, "complete": False}, indent=1))
 
         todo = []
+        stale: list[str] = []
         for spec, _ in specs:
             reason = _scene_ok(scenes_dir / spec.scene_id, spec)
             if reason is None:
                 continue
-            if reason != "missing":
+            if reason == STALE:
+                stale.append(spec.scene_id)
+            elif reason != "missing":
                 log(f"rebuilding scene {spec.scene_id}: {reason}")
             todo.append(spec)
+        if stale:
+            log(f"rebuilding {len(stale)} scene(s) {STALE} (e.g. {stale[0]})")
         done = len(specs) - len(todo)
         if progress:
             progress(done, len(specs))

@@ -23,6 +23,7 @@ import html
 import io
 import json
 import os
+import shlex
 from pathlib import Path
 from typing import Any
 
@@ -134,25 +135,39 @@ def _href(target: Path, out_dir: Path | None) -> str:
 def _command(r: dict[str, Any]) -> str:
     run = r.get("_run", {})
     m, s = run.get("method", {}), run.get("suite", {})
+    folder, name = s.get("folder"), str(s.get("name") or r.get("suite"))
+    # a suite in a data dir is named, so the command works on the reader's machine too
+    in_data_dir = folder is not None and Path(folder).name == name and Path(folder).parent.name == "suites"
     parts = [
         "hdabench eval",
-        str(m.get("spec") or r.get("method")),
+        shlex.quote(str(m.get("spec") or r.get("method"))),
         "--suite",
-        str(s.get("folder") or r.get("suite")),
+        shlex.quote(name if in_data_dir or folder is None else str(folder)),
     ]
     parts += [
         "--split",
         str(r.get("split")),
         "--run",
-        Path(r["_path"]).name.removesuffix(f"-{run.get('track')}"),
+        str(run.get("run") or Path(r["_path"]).name.removesuffix(f"-{run.get('track')}")),
     ]
     if run.get("track", "2d") != "2d":
         parts += ["--track", str(run["track"])]
     if (run.get("lidar") or {}).get("name"):
         parts += ["--lidar", str(run["lidar"]["name"])]
     for k, v in sorted(changed_params(r).items()):
-        parts.append(f"--param {k}={json.dumps(v)}")
+        parts.append("--param " + shlex.quote(f"{k}={_param_text(v)}"))
     return " ".join(parts)
+
+
+def _param_text(v: Any) -> str:
+    """A parameter value as ``--param`` reads it back: JSON, or a plain string where the
+    string would not parse as JSON (``2d+3d``, not ``"2d+3d"``)."""
+    if isinstance(v, str):
+        try:
+            json.loads(v)
+        except ValueError:
+            return v
+    return json.dumps(v)
 
 
 def _table(g: list[dict[str, Any]], defs: list[Any], cis: dict[str, tuple[float, float]]) -> str:

@@ -101,3 +101,28 @@ def test_only_comparable_complete_runs_are_ranked_together(tmp_path):
     assert z["rank"] == "" and z["partial"] == "True" and z["method"] == "z"
     x = next(r for r in table if r["method"] == "x")
     assert float(x["p_safe_top1"]) == 0.6 and x["suite_sha256"] == "a" * 64 and x["rank"] == "1"
+
+
+def test_the_reproduce_command_runs_where_the_reader_is() -> None:
+    """A suite in a data dir is named (not the writer's absolute path); a parameter value
+    is written so that ``--param`` reads it back as the same value through a shell."""
+    import shlex
+
+    from hdabench.leaderboard.html import _command
+
+    from hdabench.cli import _parse_params
+
+    params = {"branches": "2d+3d", "seed": 4, "label": "3", "note": "two words"}
+    r = {
+        "method": "posada", "split": "val", "_path": "results/s/posada/val-b-sequence",
+        "_run": {"method": {"spec": "no.such:method", "params": params}, "track": "sequence",
+                 "suite": {"folder": "/home/me/.cache/hdabench/suites/synth-moon-v1",
+                           "name": "synth-moon-v1"}},
+    }  # fmt: skip
+    cmd = _command(r)
+    assert "--suite synth-moon-v1 --split val --run val-b --track sequence" in cmd and "/home/me" not in cmd
+    words = shlex.split(cmd)
+    got = _parse_params([words[i + 1] for i, w in enumerate(words) if w == "--param"])
+    assert got == params
+    r["_run"]["suite"] = {"folder": "/data/my ingest", "name": "ingest-x"}
+    assert "--suite '/data/my ingest'" in _command(r)  # an ingested folder keeps its path, quoted

@@ -155,14 +155,18 @@ def test_perspective_lidar_noise_and_occlusion() -> None:
 def test_lidar_track_with_the_perspective_profile(eval_suite: Path, tmp_path: Path) -> None:
     import json
 
-    runs = {lidar: evaluate("alhat", str(eval_suite), "test", 1, tmp_path / "r", run=lidar, track="lidar",
+    runs = {lidar: evaluate("alhat", str(eval_suite), "test", 1, tmp_path / "r", track="lidar",
                             lidar=lidar, log=lambda m: None)
             for lidar in ("alhat-perspective-lidar", "alhat-flash-lidar")}  # fmt: skip
     res = runs["alhat-perspective-lidar"]
     assert res.summary["n_failed"] == 0
+    # one run name, two profiles: two folders (the default profile's keeps its old name)
+    assert res.folder.name == "default-lidar-alhat-perspective-lidar"
+    assert runs["alhat-flash-lidar"].folder.name == "default-lidar"
     # the two sensor models of one lidar see the same terrain: the same hazards, nearly
     assert abs(res.summary["auc"] - runs["alhat-flash-lidar"].summary["auc"]) < 0.05, [
         r.summary["auc"] for r in runs.values()
     ]
     meta = json.loads((res.folder / "run.json").read_text())
     assert meta["lidar"]["version"] == "lidar-perspective-1" and meta["lidar"]["model"] == "perspective"
+    assert meta["run"] == "default"

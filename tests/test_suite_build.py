@@ -129,3 +129,27 @@ def test_show_writes_png(built, tmp_path):
 
     with Image.open(png) as im:
         assert im.size[0] > 800 and np.asarray(im).std() > 10
+
+
+def test_a_suite_an_older_version_built_is_rebuilt_in_place(tmp_path):
+    """A folder built by an older hdabench is not refused: its scenes are rebuilt (one log
+    line for all), and the suite is the one this version builds."""
+    from hdabench import __version__
+
+    out = build_suite("synth-moon-tiny", tmp_path / "s", log=lambda m: None)
+    meta = json.loads((out / "suite.json").read_text())
+    for path in [out / "suite.json", *sorted((out / "scenes").glob("*/scene.json"))]:
+        doc = json.loads(path.read_text())
+        if "provenance" in doc:
+            doc["provenance"]["generator_version"] = "0.0.1"
+        else:
+            doc["generator_version"] = "0.0.1"
+        path.write_text(json.dumps(doc))
+    logs: list[str] = []
+    build_suite("synth-moon-tiny", out, log=logs.append)
+    n = len(meta["scenes"])
+    assert logs == [f"rebuilding {n} scene(s) built by another generator version or spec (e.g. "
+                    f"{meta['scenes'][0]['id']})"]  # fmt: skip
+    again = json.loads((out / "suite.json").read_text())
+    assert again["generator_version"] == __version__ and again["sha256"] == meta["sha256"]
+    assert read_scene(out / "scenes" / meta["scenes"][0]["id"]).provenance.generator_version == __version__

@@ -93,3 +93,45 @@ def test_pads_v1_tie_picks_one_facet_v2_takes_the_worst():
     v = v1.valid
     assert (v2.roughness_m[v] >= v1.roughness_m[v] - 1e-6).all()
     np.testing.assert_allclose(v2.slope_deg[v], v1.slope_deg[v], atol=1e-5)
+
+
+_TRUTH_BITS = """
+import hashlib, sys
+import numpy as np
+from hdabench.demo import example_dem
+from hdabench.landers import get_lander
+from hdabench.truth import compute_truth
+z = example_dem(160, 0.1, seed=3)
+for d in ("plane", "pads", "pads-v2"):
+    t = compute_truth(z, 0.1, get_lander("nova-c"), d)
+    print(d, *(hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
+               for a in (t.slope_deg, t.roughness_m, t.safe)))
+from hdabench.suites import get_suite
+from hdabench.synth.scene_gen import generate_scene
+s = generate_scene(get_suite("synth-moon-tiny").specs()[0][0])  # terrain, render, shadow, truth
+print("scene", *(hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
+                 for a in (s.image, s.truth.dem_m, s.truth.shadow, s.truth.slope_deg, s.truth.roughness_m)))
+"""
+
+
+def test_truth_bits_do_not_depend_on_the_cpu() -> None:
+    """The same truth and scene, bit for bit, from numba kernels compiled for this CPU and
+    for a generic x86-64 without FMA or wide vectors, with OpenCV's AVX code paths off in
+    the second run (a suite's sha256 must not depend on the machine that built it)."""
+    import os
+    import platform
+    import subprocess
+    import sys
+
+    if platform.machine() not in ("x86_64", "AMD64"):
+        pytest.skip(f"the CPU targets compared are x86-64 ones; this machine is {platform.machine()}")
+    runs = []
+    for cpu in (None, "generic"):
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CPU_NAME"}
+        if cpu:
+            env["NUMBA_CPU_NAME"] = cpu
+            env["OPENCV_CPU_DISABLE"] = "AVX2,FP16,AVX"
+        out = subprocess.run([sys.executable, "-c", _TRUTH_BITS], env=env, capture_output=True, text=True,
+                             check=True, timeout=600)  # fmt: skip
+        runs.append(out.stdout)
+    assert runs[0] == runs[1] and runs[0].count("\n") == 4, runs

@@ -9,6 +9,12 @@ max across centres does.
 
 Definitions and citations live in :mod:`.plane` and :mod:`.pads`; these functions
 only evaluate them.
+
+No kernel uses ``fastmath``: with it, LLVM fused multiply-adds where the CPU has FMA and
+reassociated sums by the vector width, so the truth's float32 bits (and with them every
+suite's sha256) depended on the machine that built it (seen: AVX-512, AVX2 and generic
+x86-64 gave three different roughness maps). Plain IEEE arithmetic gives the same bits on
+all of them (``tests/test_truth_properties.py``) for about 10 % more time.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ PAD_CHUNK = 64  # centres per run when all orientations advance together
 # (another 1.3x); each pixel's arithmetic is unchanged, so results are bit for bit the same.
 
 
-@njit(fastmath=True, inline="always")
+@njit(fastmath=False, inline="always")
 def _acc_row(row, off, w, base, a, acc, n, absolute):  # type: ignore[no-untyped-def]
     """``acc[jj] = max(acc[jj], f(row[off + dx + jj] - base[jj] - a[jj] * dx))`` over dx in [-w, w].
 
@@ -65,7 +71,7 @@ def _acc_row(row, off, w, base, a, acc, n, absolute):  # type: ignore[no-untyped
         dx += 1
 
 
-@njit(fastmath=True, inline="always")
+@njit(fastmath=False, inline="always")
 def _max_row(row, off, w, a, acc, n):  # type: ignore[no-untyped-def]
     """``acc[jj] = max(acc[jj], row[off + dx + jj] - a[jj] * dx)`` over dx in [-w, w]."""
     dx = -w
@@ -89,7 +95,7 @@ def _max_row(row, off, w, a, acc, n):  # type: ignore[no-untyped-def]
         dx += 1
 
 
-@njit(cache=True, parallel=True, fastmath=True)
+@njit(cache=True, parallel=True, fastmath=False)
 def max_residual(z, half_w, c, a, b, absolute, out):  # type: ignore[no-untyped-def]
     """Max over the disk of ``z - (c + a*dx + b*dy)`` (or of its absolute value).
 
@@ -114,7 +120,7 @@ def max_residual(z, half_w, c, a, b, absolute, out):  # type: ignore[no-untyped-
             out[i, j0 : j0 + n] = acc[:n]
 
 
-@njit(cache=True, parallel=True, fastmath=True)
+@njit(cache=True, parallel=True, fastmath=False)
 def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy, gx2, gy2, has2):  # type: ignore[no-untyped-def]
     """Resting plane at every centre for every orientation (upper-convex-hull facet).
 
@@ -243,7 +249,7 @@ def pad_planes(zpad, r, pad_off, carries, solve, at_pads, tri, tie, h0, gx, gy, 
             h0[k, i, :] = best
 
 
-@njit(cache=True, parallel=True, fastmath=True)
+@njit(cache=True, parallel=True, fastmath=False)
 def pads_roughness(z, half_w, h0, gx, gy, cosk, gx2, gy2, cos2, has2, exact_v1, out):  # type: ignore[no-untyped-def]
     """Worst case over planes of the perpendicular terrain height above the plane.
 
