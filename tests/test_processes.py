@@ -4,6 +4,7 @@ and a resumed run's summary equal to the uninterrupted one."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -70,7 +71,7 @@ def _hdabench(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env={**os.environ, **(env or {})},
+        env={**os.environ, "PYTHONFAULTHANDLER": "1", **(env or {})},
         start_new_session=True,
     )
 
@@ -97,7 +98,26 @@ def test_a_signal_stops_a_hung_run_keeps_rows_and_says_how_to_resume(
     workers = _workers_of(p.pid)
     time.sleep(1.0)
     os.killpg(p.pid, sig) if sig == signal.SIGINT else p.send_signal(sig)  # Ctrl-C reaches the group
-    _, err = p.communicate(timeout=30)
+    try:
+        _, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:  # say where it hangs: faulthandler dumps every thread on SIGABRT
+        state = p.poll()
+        try:
+            alive: object = [(c.pid, c.status(), " ".join(c.cmdline()[:4]))
+                             for c in psutil.Process(p.pid).children(True)]  # fmt: skip
+        except psutil.Error as e:
+            alive = repr(e)
+        if state is None:
+            p.send_signal(signal.SIGABRT)
+        try:
+            _, err = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            err = "(its stderr is still open)"
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(p.pid, signal.SIGKILL)
+        raise AssertionError(
+            f"no exit 30 s after {sig.name} (exit status then: {state}); children {alive}; stderr:\n{err}"
+        ) from None
     assert p.returncode == code, err
     assert "resume" in err and len(err.strip().splitlines()) == 1, err
     _, alive = psutil.wait_procs(workers, timeout=10)
