@@ -144,7 +144,7 @@ def run_tiles(
 
 
 _WORK: list[ProductWork] = []  # a pool worker's product (set by its initializer)
-_OPEN: dict[tuple[str, float | None, str | None], Opened] = {}  # a worker's open product
+_OPEN: dict[tuple[str, float | None, str | None, str], Opened] = {}  # a worker's open product
 
 
 def _init_worker(work: ProductWork) -> None:
@@ -161,7 +161,9 @@ def _pooled_tile(k: int) -> TileResult:
 def _worker_tile(work: ProductWork, k: int) -> TileResult:
     """One tile on a worker, which keeps the product it last opened open."""
     with rasterio.Env(GDAL_CACHEMAX=CACHE_MB):
-        which = (work.plan.product, work.opts.gsd_m, work.opts.image)
+        # the ingest key holds the source files' sha256: a product rewritten at the same path
+        # on a long-lived cluster worker is opened again
+        which = (work.plan.product, work.opts.gsd_m, work.opts.image, work.key)
         if which not in _OPEN:
             for old in _OPEN.values():  # one product open per worker
                 _close(old)
