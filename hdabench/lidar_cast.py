@@ -27,14 +27,14 @@ avoidance for safe landing on Mars", J. Guid. Control Dyn. 25(6)).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.errors import InputError
 from hdabench.render.camera import PinholeCamera, look_at, pixel_rays, project
-from hdabench.render.perspective import HeightGrid, TerrainScene
+from hdabench.render.perspective import HeightGrid, TerrainScene, as_tensor
 
 if TYPE_CHECKING:
     from hdabench.lidar import LidarProfile
@@ -46,8 +46,8 @@ MAX_BEAMS = 25_000_000  # a profile that needs more beams than this for one scen
 
 def sensor_pose(
     dem_m: NDArray[np.floating], gsd_m: float, profile: LidarProfile, view_azimuth_deg: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The sensor's position and pose (R, t) in the grid's frame: x east, y north, z up (m),
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The sensor's pose (R, t; x_cam = R X + t) in the grid's frame: x east, y north, z up (m),
     pixel (r, c) centred at (c gsd, -r gsd)."""
     h, w = dem_m.shape
     z0 = float(np.nanmedian(dem_m)) if np.isfinite(dem_m).any() else 0.0
@@ -57,8 +57,7 @@ def sensor_pose(
     centre = target + profile.altitude_m * towards
     # image "up" towards the far side of the scene (north when looking straight down)
     up = (0.0, 1.0, 0.0) if profile.off_nadir_deg < 1e-6 else (-towards[0], -towards[1], 0.0)
-    R, t = look_at(centre, target, up=up)
-    return centre, R, t
+    return look_at(centre, target, up=up)
 
 
 def _beam_camera(
@@ -98,7 +97,7 @@ def cast_dem(
     z = np.asarray(dem_m, np.float64)
     nodata = ~np.isfinite(z)
     filled = np.where(nodata, np.nanmedian(z) if (~nodata).any() else 0.0, z)
-    _, R, t = sensor_pose(z, gsd_m, profile, view_azimuth_deg)
+    R, t = sensor_pose(z, gsd_m, profile, view_azimuth_deg)
     cam = _beam_camera(z, gsd_m, profile, R, t)
     terrain = TerrainScene([HeightGrid(filled, np.zeros_like(filled), 0.0, 0.0, gsd_m)])
     origin, dirs = pixel_rays(cam, R, t)
@@ -153,18 +152,12 @@ def _grid(
     out = np.full(h * w, np.nan)
     if len(tris):
         scene = o3d.t.geometry.RaycastingScene()
-        scene.add_triangles(_tensor(points.astype(np.float32)), _tensor(tris))
+        scene.add_triangles(as_tensor(points.astype(np.float32)), as_tensor(tris))
         z_top = float(points[got, 2].max()) + 10.0
         rr, cc = np.mgrid[0:h, 0:w]
         rays = np.zeros((h * w, 6), np.float32)
         rays[:, 0], rays[:, 1], rays[:, 2], rays[:, 5] = cc.ravel() * gsd_m, -rr.ravel() * gsd_m, z_top, -1.0
-        t_hit = np.asarray(scene.cast_rays(_tensor(rays), nthreads=0)["t_hit"].numpy(), np.float64)
+        t_hit = np.asarray(scene.cast_rays(as_tensor(rays), nthreads=0)["t_hit"].numpy(), np.float64)
         out = z_top - t_hit  # inf (a miss) -> -inf
         out[~np.isfinite(out)] = np.nan
     return out.reshape(h, w).astype(np.float32)
-
-
-def _tensor(a: NDArray[Any]) -> Any:
-    import open3d as o3d
-
-    return o3d.core.Tensor.from_numpy(np.ascontiguousarray(a))

@@ -59,6 +59,14 @@ def resolve_workers(requested: int, n_jobs: int, log: Callable[[str], None] | No
     return n
 
 
+def one_numba_thread() -> None:
+    """In a pool worker: numba kernels on one thread (the processes give the parallelism;
+    no oversubscription)."""
+    import numba
+
+    numba.set_num_threads(1)
+
+
 def die_with_parent(parent_pid: int | None = None) -> None:
     """Make this (worker) process exit when its parent dies (module docstring)."""
     parent = parent_pid if parent_pid is not None else os.getppid()

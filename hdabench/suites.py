@@ -22,7 +22,7 @@ from hdabench import __version__
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import HdabenchError, InputError, did_you_mean
 from hdabench.paths import suite_dir
-from hdabench.procs import FolderLock, process_pool, resolve_workers
+from hdabench.procs import FolderLock, one_numba_thread, process_pool, resolve_workers
 from hdabench.render.trajectory import GlideApproach
 from hdabench.scene_io import read_scene
 from hdabench.synth.craters import CraterPopulation
@@ -257,12 +257,6 @@ def _build_one(spec: SceneSpec | DescentSpec, scenes_dir: str) -> str:
     return spec.scene_id
 
 
-def _init_worker() -> None:
-    import numba
-
-    numba.set_num_threads(1)  # processes give the parallelism; no oversubscription
-
-
 def scene_hash(scene_dir: Path) -> str:
     """sha256 of a scene's scene.json (which holds the sha256 of every other file)."""
     return hashlib.sha256((scene_dir / "scene.json").read_bytes()).hexdigest()
@@ -347,7 +341,7 @@ def build_suite(
                         progress(done, len(specs))
             else:
                 ctx = get_context("spawn")
-                with process_pool(n_workers, mp_context=ctx, initializer=_init_worker) as pool:
+                with process_pool(n_workers, mp_context=ctx, initializer=one_numba_thread) as pool:
                     futures = [pool.submit(_build_one, spec, str(scenes_dir)) for spec in todo]
                     for fut in as_completed(futures):
                         fut.result()

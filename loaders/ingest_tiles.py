@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from hdabench import __version__
 from hdabench.memory import release_freed_memory
-from hdabench.procs import process_pool, resolve_workers
+from hdabench.procs import one_numba_thread, process_pool, resolve_workers
 from hdabench.render.nadir import RENDERER_VERSION, render_nadir
 from hdabench.render.shadows import cast_shadows
 from hdabench.scene import FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
@@ -148,9 +148,7 @@ _OPEN: dict[tuple[str, float | None, str | None, str], Opened] = {}  # a worker'
 
 
 def _init_worker(work: ProductWork) -> None:
-    import numba
-
-    numba.set_num_threads(1)  # processes give the parallelism; no oversubscription
+    one_numba_thread()
     _WORK[:] = [work]
 
 

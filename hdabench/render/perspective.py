@@ -52,7 +52,7 @@ class HeightGrid:
         return (c >= 0) & (r >= 0) & (c <= cols - 1) & (r <= rows - 1)
 
 
-def _tensor(a: NDArray[Any]) -> Any:
+def as_tensor(a: NDArray[Any]) -> Any:
     """An open3d tensor sharing ``a``'s memory (its stubs do not know numpy arrays)."""
     import open3d as o3d
 
@@ -103,26 +103,26 @@ class TerrainScene:
                     inside |= fine.contains(x, y)
                 z[inside] -= drop_m
             verts = np.stack([x.ravel(), y.ravel(), z.ravel()], 1).astype(np.float32)
-            self._scene.add_triangles(_tensor(verts), _tensor(_triangles(rows, cols)))
+            self._scene.add_triangles(as_tensor(verts), as_tensor(_triangles(rows, cols)))
 
     def cast(self, origins: NDArray[np.float64], dirs: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance (m) along each unit ray to the terrain; inf where it misses."""
 
         rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
-        dist = np.asarray(self._scene.cast_rays(_tensor(rays), nthreads=0)["t_hit"].numpy(), np.float64)
+        dist = np.asarray(self._scene.cast_rays(as_tensor(rays), nthreads=0)["t_hit"].numpy(), np.float64)
         miss = ~np.isfinite(dist)
         if miss.any():  # a ray through a shared triangle edge can slip through in float32: nudge it
             again = rays[miss].copy()
             again[:, 3:] += np.float32(CRACK_NUDGE)
-            redo = np.asarray(self._scene.cast_rays(_tensor(again), nthreads=0)["t_hit"].numpy(), np.float64)
-            dist[np.flatnonzero(miss)] = redo
+            redo = self._scene.cast_rays(as_tensor(again), nthreads=0)["t_hit"].numpy()
+            dist[np.flatnonzero(miss)] = np.asarray(redo, np.float64)
         return dist
 
     def occluded(self, origins: NDArray[np.float64], dirs: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether each ray (from ``origins`` along unit ``dirs``) hits the terrain."""
 
         rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
-        return np.asarray(self._scene.test_occlusions(_tensor(rays), nthreads=0).numpy(), np.bool_)
+        return np.asarray(self._scene.test_occlusions(as_tensor(rays), nthreads=0).numpy(), np.bool_)
 
     def surface(
         self, x: NDArray[np.float64], y: NDArray[np.float64]
