@@ -89,6 +89,13 @@ class _BboxAction(argparse.Action):
         setattr(namespace, self.dest, nums)
 
 
+BODY_NAMES = ("moon", "mars", "earth")  # hdabench.crs.BODIES, kept here for a light start-up
+BODY_HELP = (
+    "the body the product is on (default: from its CRS's ellipsoid or IAU code, else its label, "
+    "else moon); a product that says another body is refused"
+)
+
+
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="hdabench", description="Benchmark for planetary landing hazard detection and avoidance."
@@ -120,6 +127,7 @@ def _build_parser() -> argparse.ArgumentParser:
         help="only this longitude/latitude box of the DEM (deg, east longitudes in -180..180 or "
         "0..360; four numbers, or --bbox=W,S,E,N)",
     )  # fmt: skip
+    t.add_argument("--body", choices=BODY_NAMES, help=BODY_HELP)
     t.add_argument("--out", required=True, help="output GeoTIFF")
 
     b = sub.add_parser("build", parents=[quiet], help="build a suite of scenes into the data dir")
@@ -223,7 +231,13 @@ def _build_parser() -> argparse.ArgumentParser:
     ig = sub.add_parser("ingest", parents=[quiet], help="real DEM products -> a suite of tiled scenes")
     ig.add_argument("products", nargs="+", help="DEM products (PDS3, PDS4, ISIS3, GeoTIFF, ...)")
     ig.add_argument("--image", help="ortho image to resample onto the DEM grid (else rendered from the DEM)")
+    ig.add_argument(
+        "--image-band", default=None, metavar="N|luminance",
+        help="band of a multi-band --image to use (1-based), or 'luminance' (Rec. 709 weights of R, G, B); "
+        "an alpha band is no-data; default: the only band, or luminance of an RGB(A) image",
+    )  # fmt: skip
     ig.add_argument("--gsd", type=float, help="DEM pixel size (m) when the product has no metric CRS")
+    ig.add_argument("--body", choices=BODY_NAMES, help=BODY_HELP)
     ig.add_argument("--target-gsd", type=float, help="resample tiles to this pixel size (m)")
     ig.add_argument(
         "--augment", metavar="CLASS",
@@ -328,7 +342,7 @@ def _cmd_truth(args: argparse.Namespace) -> int:
     try:
         s = truth_file(
             args.dem, args.out, lander, args.definition, args.gsd, args.shadow, args.step, args.tile,
-            progress, bbox=tuple(args.bbox) if args.bbox else None,
+            progress, bbox=tuple(args.bbox) if args.bbox else None, body=args.body,
         )  # fmt: skip
     finally:
         progress.close()
@@ -470,6 +484,8 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         poses_dir=args.poses,
         workers=args.workers,
         scheduler=args.scheduler,
+        body=args.body,
+        image_band=args.image_band,
     )
     return 0
 

@@ -85,11 +85,13 @@ def open_dem(
     bbox: tuple[float, float, float, float] | None = None,
     kind: str | None = "dem",
     split_at_seam: bool = False,
+    body: str | None = None,
 ) -> DemSource:
     """Open a product through the loaders. ``gsd_m`` (m) replaces the grid's spacing (a product
     without a metric CRS); ``bbox`` (west, south, east, north; deg) selects a region;
     ``kind="dem"`` refuses a product whose label says it is an image. A box crossing a
-    global map's seam is refused, or with ``split_at_seam`` given as two regions."""
+    global map's seam is refused, or with ``split_at_seam`` given as two regions. ``body``
+    (``--body``) names the body, refused where the product's CRS or label says another."""
     if gsd_m is not None and not (math.isfinite(gsd_m) and gsd_m > 0):
         raise InputError(f"--gsd must be a positive number of metres, got {gsd_m}")
     src, info, phys = open_product(path)
@@ -99,7 +101,7 @@ def open_dem(
             # a label that says image, or 8-bit pixels, is no DEM; an unlabelled raster of
             # heights (a GeoTIFF DEM of any name) is taken as the user says
             raise InputError(f"{path}: is an {info.kind}, not a DEM; pass it with --image")
-        grid = product_grid(src, info, str(path), gsd_m)
+        grid = product_grid(src, info, str(path), gsd_m, body)
         if bbox and split_at_seam:
             regions = bbox_regions(src, grid, bbox)
         else:

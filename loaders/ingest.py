@@ -39,6 +39,7 @@ from hdabench.loaders.ingest_tiles import (
     Opened,
     ProductWork,
     TileResult,
+    photometry_of,
     px,
     run_tiles,
     suite_entry,
@@ -106,6 +107,8 @@ class IngestOptions:
     seed: int
     bbox: tuple[float, float, float, float] | None
     sequence: Sequence | None = None
+    body: str | None = None  # --body; None: the product's CRS or label says
+    image_band: str | None = None  # --image-band; None: the only band, or luminance of RGB(A)
 
     def key(
         self, sources: dict[str, str], n_product: int, sun: tuple[float, float], image_sha: str | None
@@ -120,6 +123,8 @@ class IngestOptions:
             "image": image_sha, "max_nodata": self.max_nodata,
             "bbox": list(self.bbox) if self.bbox else None,
             **({"sequence": self.sequence.key()} if self.sequence is not None else {}),
+            **({"body": self.body} if self.body is not None else {}),
+            **({"image_band": self.image_band} if self.image_band is not None else {}),
         }, sort_keys=True).encode()).hexdigest()  # fmt: skip
 
 
@@ -147,6 +152,8 @@ def ingest(
     poses_dir: str | Path | None = None,
     workers: int = 1,
     scheduler: str | None = None,
+    body: str | None = None,
+    image_band: str | None = None,
 ) -> IngestReport:
     """Ingest DEM ``products`` into a suite folder ``out`` (see the module docstring);
     ``bbox`` (west, south, east, north; deg) limits it to part of each product. ``name``
@@ -158,7 +165,10 @@ def ingest(
 
     ``workers`` processes make the tiles' scenes (0: all CPUs), or the Dask cluster at
     ``scheduler`` does, whose workers must see the products and ``out`` at the same paths;
-    the scenes are the same either way (:mod:`.ingest_tiles`)."""
+    the scenes are the same either way (:mod:`.ingest_tiles`). ``body`` (moon, mars or
+    earth) is the body the products are on; by default their CRS's ellipsoid (or IAU code)
+    or label says, and a product that says another body is refused. ``image_band`` picks
+    the band(s) of a multi-band ``image`` (:func:`~hdabench.loaders.tiling.image_bands`)."""
     if (frames_dir is None) != (poses_dir is None):
         raise InputError("--frames and --poses go together: the frames and the COLMAP model of their poses")
     if frames_dir is not None and len(products) != 1:
@@ -182,7 +192,8 @@ def ingest(
     opts = IngestOptions(
         str(image) if image else None, gsd_m, tile, overlap, get_lander(lander), definition,
         sun_elevation_deg, sun_azimuth_deg, max_nodata, target_gsd_m,
-        terrain_class(augment) if augment else None, seed, bbox, sequence,
+        terrain_class(augment) if augment else None, seed, bbox, sequence, body,
+        image_band,
     )  # fmt: skip
     # GDAL's block cache defaults to 5 % of RAM and would keep every block read: with it,
     # memory grows with the product. A few tiles' worth is all windowed reads need.
@@ -239,7 +250,9 @@ def _ingest(
                 f"{plan.source_gsd:.3g} m posts {plan.source_gsd / opts.target_gsd_m:.0f}x: the terrain "
                 "between posts is interpolated (and, with --augment, synthetic), not measured"
             )
-    ortho = open_ortho(opts.image) if opts.image else None
+    ortho = open_ortho(opts.image, opts.image_band) if opts.image else None
+    if ortho is not None:
+        log(f"{opts.image}: the image is {ortho.used}")
     try:
         with FolderLock(folder, "suite"):  # one writer per suite folder
             return _write_suite(products, folder, plans, opts, ortho, log, naming, run)
@@ -328,7 +341,7 @@ def _product_scenes(
     """Write the scenes of one product (:mod:`.ingest_tiles`); returns their suite entries in
     tile order and the counts of no-data tiles skipped, of scenes an earlier run had already
     made, and of the craters and rocks ``--augment`` added to them."""
-    with open_dem(plan.product, opts.gsd_m, kind=None) as source:
+    with open_dem(plan.product, opts.gsd_m, kind=None, body=opts.body) as source:
         image_info = ortho.info if ortho is not None else None
         elev, az, sun_source = _sun(source.info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
         defaults = [f"{what} {v:g} deg" for what, v in (("elevation", elev), ("azimuth", az))
@@ -336,6 +349,9 @@ def _product_scenes(
         if defaults:
             log(f"{plan.product}: no sun geometry in the label(s); using the default sun "
                 f"{', '.join(defaults)} (set --sun-elevation / --sun-azimuth)")  # fmt: skip
+        if ortho is None:
+            log(f"{plan.product}: the image is rendered from the DEM on the {plan.grid.body} with "
+                f"{photometry_of(plan.grid.body)} photometry, sun elevation {elev:g} deg, azimuth {az:g} deg")
         hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(source.src, plan.product)}
         work = ProductWork(
             plan, n_product, stem, opts, opts.key(hashes, n_product, (elev, az), image_sha), hashes,
@@ -418,7 +434,7 @@ class _Plan:
 def _plan(product: str, opts: IngestOptions) -> _Plan:
     """Open a product, check it is a DEM fit for the options, and lay its tiles (nothing is
     read but the label)."""
-    with open_dem(product, opts.gsd_m, opts.bbox, split_at_seam=True) as dem:
+    with open_dem(product, opts.gsd_m, opts.bbox, split_at_seam=True, body=opts.body) as dem:
         src, grid = dem.src, dem.grid
         regions: list[Region | None] = list(dem.regions) if opts.bbox else [None]
         warp = dem.scale_error > DISTORTION_TOL  # over the region used: a --bbox near the standard
@@ -429,7 +445,8 @@ def _plan(product: str, opts: IngestOptions) -> _Plan:
             same = [tc.name for tc in TERRAIN_CLASSES if tc.craters.body == grid.body]
             raise InputError(
                 f"{product}: terrain class {opts.terrain.name!r} is for the {opts.terrain.craters.body}, "
-                f"the product is on {grid.body}; choose one of {', '.join(same)}"
+                f"the product is on the {grid.body}; "
+                + (f"choose one of {', '.join(same)}" if same else f"no terrain class is for the {grid.body}")
             )
         if opts.terrain is not None and out_gsd > source_gsd:
             raise InputError(

@@ -102,6 +102,7 @@ def make_tile(work: ProductWork, k: int, opened: Opened) -> TileResult:
         "ingest_key": work.key, "source_sha256": work.hashes, "window": [px(v) for v in spec.window],
         "tiling": plan.mode, "source_gsd_m": plan.source_gsd, "image": opts.image,
         "renderer": None if opened.ortho is not None else RENDERER_VERSION,
+        "photometry": None if opened.ortho is not None else photometry_of(plan.grid.body),
         "sun_source": work.sun_source,
     }  # fmt: skip
     rng = np.random.default_rng([opts.seed, work.n_product, k])
@@ -166,9 +167,9 @@ def _worker_tile(work: ProductWork, k: int) -> TileResult:
             for old in _OPEN.values():  # one product open per worker
                 _close(old)
             _OPEN.clear()
-            dem = open_dem(work.plan.product, work.opts.gsd_m, kind=None)
+            dem = open_dem(work.plan.product, work.opts.gsd_m, kind=None, body=work.opts.body)
             try:
-                ortho = open_ortho(work.opts.image) if work.opts.image else None
+                ortho = open_ortho(work.opts.image, work.opts.image_band) if work.opts.image else None
             except BaseException:
                 dem.close()
                 raise
@@ -207,7 +208,7 @@ def _tile_scene(
     img = (
         ortho_tile(ortho, spec.transform, spec.crs, dem.shape)
         if ortho is not None
-        else render_nadir(filled, gsd, 90.0 - elev, az, shadow, rng)
+        else render_nadir(filled, gsd, 90.0 - elev, az, shadow, rng, photometry=photometry_of(plan.grid.body))
     )
     cx, cy = spec.transform @ (spec.shape[1] / 2.0, spec.shape[0] / 2.0)
     lat, lon = lat_lon(spec.crs, plan.grid.body, cx, cy) if plan.grid.georeferenced else (None, None)
@@ -225,6 +226,14 @@ def _tile_scene(
             params={**params, "center_lat_deg": lat, "center_lon_deg": lon, "augment": aug},
         ),
     )  # fmt: skip
+
+
+def photometry_of(body: str) -> str:
+    """The photometric law a rendered image of a DEM on ``body`` uses: lunar-Lambert
+    (McEwen 1991) for regolith-covered bodies, the Moon and Mars; Lambert for the Earth,
+    whose analogue sites (vegetation, soil, lidar test fields) lunar photometry does not
+    describe."""
+    return "lambert" if body == "earth" else "lunar-lambert"
 
 
 def px(v: float) -> float | int:

@@ -274,11 +274,11 @@ def _body_from_target(target: str | None) -> str | None:
 
 
 def read_physical(
-    src: rasterio.DatasetReader, phys: Physical, window: Window | None = None
+    src: rasterio.DatasetReader, phys: Physical, window: Window | None = None, band: int = 1
 ) -> NDArray[np.float64]:
-    """Band 1 in physical units (NaN at no-data), optionally a window."""
+    """Band ``band`` (1-based; default 1) in physical units (NaN at no-data), optionally a window."""
     try:
-        data = src.read(1, window=window, masked=True)
+        data = src.read(band, window=window, masked=True)
     except RasterioIOError as err:
         raise InputError(f"{src.name}: data cannot be read (truncated or corrupt file?): {err}") from None
     raw = np.asarray(data.data, dtype=np.float64)

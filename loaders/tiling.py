@@ -16,30 +16,33 @@ Three ways, chosen per product by :func:`tiling_mode`:
   source, so neighbours share about ``overlap`` px; they keep ``MARGIN_POSTS`` inside the
   product so that the cubic kernel never runs off it.
 
-Ground spacing is measured on the body sphere (haversine with the CRS's semi-major axis)
-between the map positions of neighbouring pixel edges. :func:`ortho_tile` resamples an
+Ground spacing is the geodesic distance on the CRS's own ellipsoid or sphere between the
+map positions of neighbouring pixel edges. :func:`ortho_tile` resamples an
 ortho image onto any tile grid.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyproj
 from affine import Affine
 from hdabench.loaders.product import ProductInfo, open_product, read_physical
 from numpy.typing import NDArray
+from pyproj import Geod, Transformer
 from rasterio.crs import CRS
+from rasterio.enums import ColorInterp
 from rasterio.warp import Resampling, reproject, transform, transform_bounds
 from rasterio.windows import Window, from_bounds
 from scipy.interpolate import RegularGridInterpolator
 from scipy.ndimage import gaussian_filter, map_coordinates
 
-from hdabench.crs import BODIES, geographic_crs, local_metric_crs
+from hdabench.crs import body_of_crs, geographic_crs, get_body, local_metric_crs
 from hdabench.errors import InputError
 
 MARGIN_POSTS = 2  # source posts read beyond a tile for resampling
@@ -195,10 +198,35 @@ class TileSpec:
         return local_metric_crs(*self.local_frame)
 
 
-def product_grid(src: Any, info: ProductInfo, product: str, gsd_m: float | None) -> Grid:
-    """The grid of a product: its CRS (projected or geographic), or, for a product without
-    one or with ``gsd_m`` given, a local metric frame with posts of ``gsd_m``."""
-    body = info.body or "moon"
+def product_body(info: ProductInfo, product: str, body: str | None = None) -> str:
+    """The body a product is on: ``body`` as the user names it (``--body``), checked against
+    what the product's CRS (its ellipsoid or IAU code) or label says; else what they say;
+    else the Moon (a raster with neither)."""
+    if body is None:
+        return info.body or "moon"
+    asked = get_body(body).name
+    if info.body is not None and info.body != asked:
+        where = "CRS" if info.crs and body_of_crs(CRS.from_wkt(info.crs)) else "label"
+        raise InputError(
+            f"{product}: --body {asked}, but the product's {where} is on the {info.body}"
+            f"{f' ({_crs_name(info.crs)})' if info.crs else ''}; give --body {info.body} or leave it out"
+        )
+    return asked
+
+
+def _crs_name(wkt: str) -> str:
+    crs = CRS.from_wkt(wkt)
+    code = crs.to_epsg()
+    return f"EPSG:{code}" if code else pyproj.CRS.from_wkt(wkt).name
+
+
+def product_grid(
+    src: Any, info: ProductInfo, product: str, gsd_m: float | None, body: str | None = None
+) -> Grid:
+    """The grid of a product on its body (:func:`product_body`): its CRS (projected or
+    geographic), or, for a product without one or with ``gsd_m`` given, a local metric
+    frame with posts of ``gsd_m``."""
+    body = product_body(info, product, body)
     crs = CRS.from_wkt(info.crs) if info.crs else None
     if crs is not None and gsd_m is None:
         if crs.is_projected and info.gsd_m:
@@ -211,9 +239,16 @@ def product_grid(src: Any, info: ProductInfo, product: str, gsd_m: float | None)
     return Grid(local_metric_crs(body, 0.0, 0.0), Affine(gsd, 0, 0, 0, -gsd, 0), float(gsd), False, body)
 
 
-def _radius_m(crs: CRS, body: str) -> float:
-    m = re.search(r'(?:SPHEROID|ELLIPSOID)\["[^"]*",\s*([-+\d.eE]+)', crs.to_wkt())
-    return float(m.group(1)) if m else BODIES[body].radius_m
+@lru_cache(maxsize=32)
+def _geodesy(wkt: str) -> tuple[Transformer, Geod]:
+    """The map -> (lon, lat) transformer of a projected CRS onto its own geodetic CRS, and the
+    geodesic of that CRS's ellipsoid or sphere (cached per CRS)."""
+    crs = pyproj.CRS.from_wkt(wkt)
+    geodetic = crs.geodetic_crs
+    geod = geodetic.get_geod() if geodetic is not None else None
+    if geodetic is None or geod is None:
+        raise ValueError("the CRS has no geodetic CRS (no ellipsoid)")
+    return Transformer.from_crs(crs, geodetic, always_xy=True), geod
 
 
 def _map_xy(
@@ -227,28 +262,28 @@ def ground_spacing(
     crs: CRS, tr: Affine, body: str, col: NDArray[np.floating] | float, row: NDArray[np.floating] | float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """True ground distance (m) of one pixel step along a row and along a column at pixel
-    positions (col, row), arrays or scalars; one PROJ call for all of them."""
+    positions (col, row), arrays or scalars: geodesics (Karney 2013, J. Geodesy 87, 43, as
+    pyproj.Geod computes them) on the CRS's own ellipsoid or sphere (WGS 84 for a UTM zone,
+    the IAU 2015 sphere for a lunar map), never another body's; one PROJ call for all of
+    them. ``body`` names the body in errors."""
     c, r = np.broadcast_arrays(
         np.atleast_1d(np.asarray(col, np.float64)), np.atleast_1d(np.asarray(row, np.float64))
     )
     cols = np.concatenate([c - 0.5, c + 0.5, c, c])
     rows = np.concatenate([r, r, r - 0.5, r + 0.5])
     try:
-        lon, lat = transform(crs, geographic_crs(body), *_map_xy(tr, cols, rows))
-    except Exception as err:  # PROJ has no operation between the two (another body's CRS)
+        to_lonlat, geod = _geodesy(crs.to_wkt())
+        x, y = _map_xy(tr, cols, rows)
+        lon, lat = (np.asarray(v, np.float64).reshape(4, -1) for v in to_lonlat.transform(x, y))
+    except Exception as err:  # PROJ cannot invert the projection or read the CRS
         raise InputError(
-            f"cannot place the product's CRS ({crs.to_string()[:80]}) on the {body}: {err}; "
-            f"give a product georeferenced on the {body}"
+            f"cannot place the product's CRS ({crs.to_string()[:80]}) on its {body} ellipsoid: {err}"
         ) from None
-    lon, lat = np.radians(np.asarray(lon)).reshape(4, -1), np.radians(np.asarray(lat)).reshape(4, -1)
-    radius = _radius_m(crs, body)
 
-    def hav(i: int, j: int) -> NDArray[np.float64]:
-        a = (np.sin((lat[j] - lat[i]) / 2) ** 2
-             + np.cos(lat[i]) * np.cos(lat[j]) * np.sin((lon[j] - lon[i]) / 2) ** 2)  # fmt: skip
-        return np.asarray(2 * radius * np.arcsin(np.sqrt(np.minimum(a, 1.0))), np.float64)
+    def dist(i: int, j: int) -> NDArray[np.float64]:
+        return np.asarray(geod.inv(lon[i], lat[i], lon[j], lat[j])[2], np.float64)
 
-    return hav(0, 1), hav(2, 3)
+    return dist(0, 1), dist(2, 3)
 
 
 def scale_distortion(src: Any, grid: Grid, region: Region | None = None) -> float:
@@ -306,9 +341,15 @@ def grid_tiles(
 ) -> list[TileSpec]:
     """Tiles on the product's own grid at ``out_gsd`` (modes ``native`` and ``resample``)."""
     box = region or full_region(src)
-    r0, c0 = math.floor(box.row), math.floor(box.col)  # whole posts around the box
-    reg = Region(r0, c0, math.ceil(box.row + box.height) - r0, math.ceil(box.col + box.width) - c0)
     ratio = grid.gsd_m / out_gsd  # output pixels per source post
+    if math.isclose(ratio, 1.0, rel_tol=1e-12):
+        # native posts: the whole posts around the box
+        r0, c0 = math.floor(box.row), math.floor(box.col)
+        reg = Region(r0, c0, math.ceil(box.row + box.height) - r0, math.ceil(box.col + box.width) - c0)
+    else:
+        # resampled: the box itself on the output grid (a 300 m box on 23 km posts is 300 m of
+        # tiles, not two posts' worth); the posts read around each tile are read_tile's margin
+        reg = box
     rows, cols = math.floor(reg.height * ratio + 1e-9), math.floor(reg.width * ratio + 1e-9)
     if min(rows, cols) < 32:
         raise InputError(f"{src.name}: only {rows} x {cols} px at {out_gsd:g} m; need 32 at least")
@@ -464,28 +505,94 @@ def resample(
     return out
 
 
+LUMINANCE_709 = (0.2126, 0.7152, 0.0722)  # Rec. ITU-R BT.709 weights of R, G, B
+
+
 @dataclass(frozen=True)
 class Ortho:
-    """An opened ortho image: the dataset (the caller closes it), value mapping, CRS, info."""
+    """An opened ortho image: the dataset (the caller closes it), value mapping, CRS, info,
+    and how its bands make one grey image: ``bands`` weighted by ``weights``, ``alpha`` the
+    band whose 0 is no data (or None), ``used`` saying so in words."""
 
     src: Any
     phys: Any
     crs: CRS
     info: ProductInfo
+    bands: tuple[int, ...] = (1,)
+    weights: tuple[float, ...] = (1.0,)
+    alpha: int | None = None
+    used: str = "band 1"
 
 
-def open_ortho(path: str | Path) -> Ortho:
-    """Open an ortho image through the loaders (label, quirks, no-data); it must have a CRS."""
+def image_bands(
+    src: Any, choice: str | None, path: str | Path
+) -> tuple[tuple[int, ...], tuple[float, ...], int | None, str]:
+    """Which bands of an image make the grey image (see :class:`Ortho`): ``choice`` is a
+    1-based band number, ``luminance`` (Rec. 709 weights of the red, green and blue bands),
+    or None (the only band; luminance of an RGB or RGBA image). An alpha band is a no-data
+    mask, never a band to average."""
+    interp = list(src.colorinterp)
+    alpha = next((i + 1 for i, c in enumerate(interp) if c == ColorInterp.alpha), None)
+    colour = [b for b in range(1, src.count + 1) if b != alpha]
+    rgb = [next((i + 1 for i, c in enumerate(interp) if c == want), None)
+           for want in (ColorInterp.red, ColorInterp.green, ColorInterp.blue)]  # fmt: skip
+    note = f" of {src.count}" + (f"; band {alpha} (alpha) is the no-data mask" if alpha else "")
+    if choice is None and len(colour) == 1:
+        return (colour[0],), (1.0,), alpha, f"band {colour[0]}{note}"
+    if choice is None and None in rgb:
+        raise InputError(
+            f"{path}: {src.count} bands and none of them is marked red, green and blue; choose one with "
+            "--image-band N (1-based), or --image-band luminance to weight bands 1-3 as R, G, B"
+        )
+    if choice is None or choice.strip().lower() == "luminance":
+        bands = tuple(b for b in rgb if b is not None)
+        if len(bands) < 3:
+            if len(colour) < 3:
+                raise InputError(f"{path}: --image-band luminance needs red, green and blue bands; "
+                                 f"the image has {len(colour)} colour band(s)")  # fmt: skip
+            bands = tuple(colour[:3])
+        return bands, LUMINANCE_709, alpha, f"luminance (Rec. 709) of bands {bands}{note}"
+    try:
+        band = int(choice)
+    except ValueError:
+        raise InputError(f"--image-band must be a band number or 'luminance', got {choice!r}") from None
+    if not 1 <= band <= src.count:
+        raise InputError(f"{path}: --image-band {band}: the image has bands 1..{src.count}")
+    if band == alpha:
+        raise InputError(f"{path}: --image-band {band} is the alpha band (a no-data mask); choose another")
+    return (band,), (1.0,), alpha, f"band {band}{note}"
+
+
+def open_ortho(path: str | Path, band: str | None = None) -> Ortho:
+    """Open an ortho image through the loaders (label, quirks, no-data); it must have a CRS.
+    ``band`` chooses the band(s) of a multi-band image (:func:`image_bands`)."""
     src, info, phys = open_product(path)
     if info.crs is None:
         src.close()
         raise InputError(f"{path}: the ortho image has no CRS, so it cannot be placed on the DEM grid")
-    return Ortho(src, phys, CRS.from_wkt(info.crs), info)
+    try:
+        bands, weights, alpha, used = image_bands(src, band, path)
+    except BaseException:
+        src.close()
+        raise
+    return Ortho(src, phys, CRS.from_wkt(info.crs), info, bands, weights, alpha, used)
+
+
+def _grey(ortho: Ortho, window: Window) -> NDArray[np.float64]:
+    """The grey image in a window: the chosen bands weighted, NaN at no data or alpha 0."""
+    out = sum(w * read_physical(ortho.src, ortho.phys, window, b)
+              for b, w in zip(ortho.bands, ortho.weights, strict=True))  # fmt: skip
+    grey = np.asarray(out, np.float64)
+    if ortho.alpha is not None:
+        grey[ortho.src.read(ortho.alpha, window=window) == 0] = np.nan
+    return grey
 
 
 def ortho_tile(ortho: Ortho, tile_transform: Affine, crs: CRS, shape: tuple[int, int]) -> np.ndarray:
-    """The ortho image resampled (bilinear) onto a tile grid, read in a window around the
-    tile only; outside it, NaN -> 0; stretched to 0..1 between its 0.1 and 99.9 percentiles."""
+    """The ortho image resampled onto a tile grid, read in a window around the tile only:
+    averaged over each tile pixel where the image is finer than the tile grid (no aliasing),
+    bilinear where it is coarser; outside it, NaN -> 0; stretched to 0..1 between its 0.1
+    and 99.9 percentiles."""
     src, icrs = ortho.src, ortho.crs
     h, w = shape
     left, top = tile_transform @ (0, 0)
@@ -499,12 +606,13 @@ def ortho_tile(ortho: Ortho, tile_transform: Affine, crs: CRS, shape: tuple[int,
     r1 = min(math.ceil(win.row_off + win.height) + 2, src.height)
     if c1 <= c0 or r1 <= r0:
         raise InputError(f"{ortho.info.path}: the ortho image does not overlap the DEM tile")
-    arr = read_physical(src, ortho.phys, Window(c0, r0, c1 - c0, r1 - r0))
+    arr = _grey(ortho, Window(c0, r0, c1 - c0, r1 - r0))
+    finer = abs(win.width) > w and abs(win.height) > h  # more image pixels than tile pixels
     dst = np.full(shape, np.nan, np.float64)
     reproject(
         source=arr, destination=dst, src_transform=src.transform @ Affine.translation(c0, r0),
         src_crs=icrs, dst_transform=tile_transform, dst_crs=crs, src_nodata=np.nan, dst_nodata=np.nan,
-        resampling=Resampling.bilinear,
+        resampling=Resampling.average if finer else Resampling.bilinear,
     )  # fmt: skip
     finite = np.isfinite(dst)
     if not finite.any():

@@ -69,6 +69,7 @@ def truth_file(
     tile: int = 1024,
     progress: Callable[[int, int], None] | None = None,
     bbox: tuple[float, float, float, float] | None = None,
+    body: str | None = None,
 ) -> TruthSummary:
     """Compute truth for the DEM at ``dem_path`` and write a 4-band GeoTIFF to ``out_path``.
 
@@ -76,12 +77,13 @@ def truth_file(
     valid (0/1). Heights are physical (the loaders' quirk table applied: a radius stored
     as the band offset is the reference, not a height); a datum shift changes no truth.
     ``shadow_path`` is a 0/1 raster on the DEM's grid; ``bbox`` (west, south, east, north;
-    deg) limits the output to that region of the product.
+    deg) limits the output to that region of the product; ``body`` (moon, mars, earth)
+    is checked against the product's CRS and label (default: what they say).
     """
     if tile < 16:
         raise InputError(f"tile must be at least 16 px, got {tile}")
     # GDAL's block cache defaults to 5 % of RAM; a tile at a time needs far less
-    with rasterio.Env(GDAL_CACHEMAX=256), open_dem(dem_path, gsd_m, bbox) as dem:
+    with rasterio.Env(GDAL_CACHEMAX=256), open_dem(dem_path, gsd_m, bbox, body=body) as dem:
         return _truth_file(dem, out_path, lander, definition, shadow_path, step_deg, tile, progress)
 
 

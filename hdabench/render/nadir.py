@@ -36,13 +36,16 @@ def render_nadir(
     shadow: NDArray[np.bool_],
     rng: np.random.Generator,
     sensor: Sensor | None = None,
+    photometry: str = "lunar-lambert",
 ) -> NDArray[np.float32]:
     """Nadir image (float32 in [0, 1]) of ``dem_m`` (m, finite) at ``gsd_m`` m/px under a sun
     at ``incidence_deg`` from vertical and ``azimuth_deg`` clockwise from north, with
     ``shadow`` (True = cast shadow) black; draws the albedo field, then the sensor noise,
-    from ``rng``."""
+    from ``rng``. ``photometry`` is a law of :mod:`.photometry`."""
     albedo = albedo_map(dem_m.shape, rng)
-    return render_nadir_albedo(dem_m, gsd_m, incidence_deg, azimuth_deg, shadow, albedo, rng, sensor)
+    return render_nadir_albedo(
+        dem_m, gsd_m, incidence_deg, azimuth_deg, shadow, albedo, rng, sensor, photometry
+    )
 
 
 def render_nadir_albedo(
@@ -54,8 +57,9 @@ def render_nadir_albedo(
     albedo: NDArray[np.floating],
     rng: np.random.Generator,
     sensor: Sensor | None = None,
+    photometry: str = "lunar-lambert",
 ) -> NDArray[np.float32]:
     """:func:`render_nadir` with a given albedo field (draws only the sensor noise from ``rng``)."""
-    radiance = reflectance(dem_m, gsd_m, incidence_deg, azimuth_deg, "lunar-lambert", albedo)
+    radiance = reflectance(dem_m, gsd_m, incidence_deg, azimuth_deg, photometry, albedo)
     radiance[shadow] = 0.0
     return expose(radiance, sensor or Sensor(), rng)
