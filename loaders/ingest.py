@@ -445,7 +445,7 @@ def _plan(product: str, opts: IngestOptions) -> _Plan:
             same = [tc.name for tc in TERRAIN_CLASSES if tc.craters.body == grid.body]
             raise InputError(
                 f"{product}: terrain class {opts.terrain.name!r} is for the {opts.terrain.craters.body}, "
-                f"the product is on the {grid.body}; "
+                f"the product is on {grid.body}; "
                 + (f"choose one of {', '.join(same)}" if same else f"no terrain class is for the {grid.body}")
             )
         if opts.terrain is not None and out_gsd > source_gsd:

@@ -3,9 +3,13 @@ across a map's seam is split by ingest and refused with the split by window comm
 
 from __future__ import annotations
 
+import math
+
 import pytest
+from affine import Affine
 from conftest import REALDATA
 from hdabench.loaders.dem import open_dem
+from rasterio.crs import CRS
 
 from hdabench.cli import main
 from hdabench.errors import InputError
@@ -69,3 +73,62 @@ def test_ingest_splits_a_box_across_the_seam_and_truth_says_how(tmp_path, capsys
     )
     err = capsys.readouterr().err
     assert "crosses the product's seam" in err and len(err.strip().splitlines()) == 1
+
+
+ULCN = REALDATA / "isis3" / "demprep" / "ulcn2005_lpo_downsampled.cub"
+MOLA = REALDATA / "isis3" / "CSMCamera" / "mola_compressed_prep.cub"
+R_BODY = {"moon": 1737400.0, "mars": 3396190.0}
+
+
+@pytest.mark.parametrize(
+    "path, box, body, augment",
+    [
+        (LOLA, (170.0, -1.0, 170.001, -0.999), "moon", "rocky-mare"),
+        (GLD100, (20.0, 10.0, 20.001, 10.001), "moon", "smooth-mare"),
+        (ULCN, (-30.0, 5.0, -29.999, 5.001), "moon", "cratered-highland"),
+        (MOLA, (100.0, 0.0, 100.0005, 0.0005), "mars", "mars-rocky"),
+        (LOLA, (-0.0005, 0.0, 0.0005, 0.001), "moon", "rocky-mare"),  # across the 0/360 seam
+        (ULCN, (179.9995, 0.0, 180.0005, 0.001), "moon", "rocky-mare"),  # across 180 E
+    ],
+    ids=["lola", "gld100", "ulcn", "mola", "lola-seam", "ulcn-seam"],
+)
+def test_a_sub_post_box_at_lander_scale_is_the_box(tmp_path, path, box, body, augment):
+    """Issue 21: a 30 m box on 12-1065 km posts, resampled to 0.1 m, is 30 m of tiles (0.1.1
+    widened it to whole source posts: millions of tiles); the scenes' ground extent is the
+    box's, within one tile."""
+    from hdabench.loaders.ingest import ingest
+    from rasterio.warp import transform
+
+    from hdabench.crs import geographic_crs
+
+    gsd, tile = 0.1, 64
+    rep = ingest([path], tmp_path / "S", tile=tile, target_gsd_m=gsd, bbox=box, augment=augment,
+                 lander="alhat", log=lambda m: None)  # fmt: skip
+    w, s, e, n = box
+    radius = R_BODY[body]
+    lat = math.radians((s + n) / 2)
+    rows_px = radius * math.radians(n - s) / gsd
+    cols_px = radius * math.radians(e - w) * math.cos(lat) / gsd
+    seam = (w < 0 < e and path == LOLA) or (w < 180 < e and path == ULCN)
+    per_axis = (lambda px: max(math.floor((px - tile) / tile) + 1, 0))  # noqa: E731
+    if seam:  # two parts, each laid from its own corner
+        parts = [cols_px / 2, cols_px / 2]
+        expected = per_axis(rows_px) * sum(per_axis(p) for p in parts)
+    else:
+        expected = per_axis(rows_px) * per_axis(cols_px)
+    assert len(rep.scenes) == expected
+    lons, lats = [], []
+    for sid in rep.scenes:
+        sc = read_scene(tmp_path / "S" / "scenes" / sid)
+        assert sc.body == body and sc.shape == (tile, tile)
+        t = Affine(*sc.input.transform)
+        xs, ys = zip(*(t @ (c, r) for c in (0, tile) for r in (0, tile)), strict=True)
+        lo, la = transform(CRS.from_wkt(sc.input.crs_wkt), geographic_crs(body), list(xs), list(ys))
+        lons += [((v - w + 180.0) % 360.0) - 180.0 + w for v in lo]
+        lats += la
+    tol = 1e-7  # deg: a few mm
+    assert min(lons) >= w - tol and max(lons) <= e + tol
+    assert min(lats) >= s - tol and max(lats) <= n + tol
+    tile_deg = math.degrees(tile * gsd / radius)
+    assert max(lons) - min(lons) >= (e - w) - tile_deg / math.cos(lat) - tol
+    assert max(lats) - min(lats) >= (n - s) - tile_deg - tol
