@@ -305,6 +305,12 @@ def _build_parser() -> argparse.ArgumentParser:
     tl.add_argument("--workers", type=int, default=0, help="parallel processes (0: all CPUs)")
     tl.add_argument("--out", required=True, help="output folder")
 
+    ve = sub.add_parser(
+        "verify", parents=[quiet],
+        help="check a suite: suite.json, every scene.json and every layer against their sha256",
+    )  # fmt: skip
+    ve.add_argument("suite", help="suite name or folder (built, ingested or a sweep variant)")
+
     fe = sub.add_parser("fetch", parents=[quiet], help="download the products a recipe lists (resumable)")
     fe.add_argument("recipe", help="TOML recipe ([[product]] url, sha256, size, name) or a built-in name")
     fe.add_argument("--mirror", help="base URL replacing the recipe's base_url")
@@ -660,7 +666,33 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return write_demo(Path(args.out), args.lander, args.size, args.seed, quiet=args.quiet)
 
 
+def _cmd_verify(args: argparse.Namespace) -> int:
+    import json
+
+    from hdabench.evaluate import _no_suite
+    from hdabench.paths import suite_dir
+    from hdabench.verify import verify_suite
+
+    p = Path(args.suite)
+    folder = p if (p / "suite.json").exists() else suite_dir(args.suite)
+    if not (folder / "suite.json").is_file():
+        raise InputError(_no_suite(args.suite, folder / "suite.json"))
+    try:
+        meta = json.loads((folder / "suite.json").read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise InputError(f"{folder / 'suite.json'}: not valid JSON ({err})") from None
+    rep = verify_suite(folder, meta)
+    for line in rep.problems:
+        print(f"differs: {line}")
+    for line in rep.notes:
+        print(f"note: {line}")
+    verdict = "OK" if rep.ok else f"{len(rep.problems)} difference(s)"
+    print(f"{folder}: suite {rep.suite}, {rep.scenes} scenes, {rep.files} files checked: {verdict}")
+    return 0 if rep.ok else 1
+
+
 _COMMANDS = {
+    "verify": _cmd_verify,
     "truth": _cmd_truth,
     "build": _cmd_build,
     "eval": _cmd_eval,

@@ -36,7 +36,7 @@ import pandas as pd
 
 from hdabench import __version__
 from hdabench.atomic import atomic_path, write_text_atomic
-from hdabench.errors import InputError, did_you_mean
+from hdabench.errors import InputError, IntegrityError, did_you_mean
 from hdabench.fitting import fitted_model, other_run_model, recorded_model
 from hdabench.landers import get_lander
 from hdabench.method import MethodOutputError, validate_detection
@@ -45,6 +45,7 @@ from hdabench.paths import suite_dir
 from hdabench.procs import FolderLock, cpu_count, resolve_workers
 from hdabench.registry import LoadedMethod, import_for_unpickling, load_method
 from hdabench.scene_io import read_scene, read_scene_input
+from hdabench.verify import check_scene_json, check_suite_meta
 from hdabench.workpool import WorkerPool
 
 SPLITS = ("train", "val", "test", "all")
@@ -69,6 +70,30 @@ class SuiteRef:
     def split_of(self, scene_id: str) -> str:
         return next(s["split"] for s in self.meta["scenes"] if s["id"] == scene_id)
 
+    def scene_dir(self, scene_id: str) -> Path:
+        """The folder of a scene of this suite, its scene.json checked against the sha256
+        suite.json records for it (an edited scene is refused by name)."""
+        want = next((s.get("scene_sha256") for s in self.meta["scenes"] if s["id"] == scene_id), None)
+        d = self.folder / "scenes" / scene_id
+        check_scene_json(d, want)
+        return d
+
+    def check_scenes(self, scene_ids: list[str]) -> None:
+        """:meth:`scene_dir` for every scene in ``scene_ids``: all edited scenes named at once."""
+        bad = []
+        for sid in scene_ids:
+            try:
+                self.scene_dir(sid)
+            except IntegrityError as err:
+                bad.append((sid, str(err)))
+        if len(bad) == 1:
+            raise IntegrityError(bad[0][1])
+        if bad:
+            raise IntegrityError(
+                f"suite {self.name}: {len(bad)} scenes differ from what suite.json records: "
+                f"{', '.join(sid for sid, _ in bad)} (first: {bad[0][1]}); run: hdabench verify {self.folder}"
+            )
+
 
 def open_suite(ref: str) -> SuiteRef:
     """A complete suite from a folder path or a suite name in the data dir."""
@@ -86,6 +111,7 @@ def open_suite(ref: str) -> SuiteRef:
             f"suite {ref!r} in {folder} is incomplete; finish it with: hdabench build "
             f"{meta.get('built_from') or meta.get('name')} --seed {meta.get('seed')} --out {folder}"
         )
+    check_suite_meta(folder, meta)
     return SuiteRef(meta["name"], folder, meta)
 
 
@@ -249,6 +275,7 @@ def evaluate(
         raise InputError(f"suite {suite_ref.name} has no scenes in split {split!r}")
     partial = limit is not None and limit < len(ids)
     ids = ids[:limit] if limit is not None else ids
+    suite_ref.check_scenes(ids)  # a scene whose metadata was edited is refused by name, up front
     lm = load_method(method_spec, params)
     cfg = Scoring(hda_v1.MetricsConfig(), recon_v1.ReconConfig() if track in RECON_TRACKS else None)
     folder = Path(out) / suite_ref.name / lm.name / run_folder_name(run, track, lidar)
@@ -451,7 +478,7 @@ def _score(
     cfg: Scoring,
     maps_dir: Path | None = None,
 ) -> dict[str, Any]:
-    scene = read_scene(suite_ref.folder / "scenes" / scene_id)
+    scene = read_scene(suite_ref.scene_dir(scene_id))
     split = suite_ref.split_of(scene_id)
     if status == "ok":
         try:
@@ -527,7 +554,7 @@ def _load_input(
 ) -> Any:
     """What the method is handed: the whole scene (the oracle), or its input for the track
     (descent frames only on the ``sequence`` track, the lidar DEM only on ``lidar``)."""
-    d = suite_ref.folder / "scenes" / scene_id
+    d = suite_ref.scene_dir(scene_id)
     if needs_truth:
         return read_scene(d)
     if track == "lidar" and lidar is not None:

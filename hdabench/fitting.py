@@ -106,7 +106,8 @@ def _fit_input(lm: Any, suite_ref: Any, log: Callable[[str], None]) -> tuple[Any
         raise InputError(f"suite {suite_ref.name} has no train scenes to fit {lm.name} on")
     if fit_on == "scenes":
         log(f"fitting {lm.name} on {len(ids)} train scenes")
-        scenes = [read_scene(suite_ref.folder / "scenes" / s) for s in ids]
+        suite_ref.check_scenes(ids)
+        scenes = [read_scene(suite_ref.scene_dir(s)) for s in ids]
         return scenes, {"fit_on": "scenes", "n_scenes": len(ids)}
     from hdabench.tiles import TileDataset, write_tiles
 

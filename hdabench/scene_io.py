@@ -137,7 +137,24 @@ def _load_meta(scene_dir: Path) -> dict[str, Any]:
     for key in ("id", "body", "gsd_m", "crs_wkt", "transform", "sun", "truth", "sha256"):
         if key not in meta:
             raise InputError(f"{path}: missing field {key!r}")
+    shape = meta.get("shape")
+    if shape is not None and not (
+        isinstance(shape, list) and len(shape) == 2
+        and all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_SIDE for v in shape)
+    ):  # fmt: skip
+        raise InputError(f"{path}: shape must be [rows, cols] of 1..{MAX_SIDE} px, got {shape!r}")
+    sun = meta["sun"]
+    if not (isinstance(sun, dict) and _number(sun.get("incidence_deg"), 0.0, 90.0)
+            and _number(sun.get("azimuth_deg"), -360.0, 360.0)):  # fmt: skip
+        raise InputError(f"{path}: sun must hold incidence_deg in [0, 90] and azimuth_deg, got {sun!r}")
     return meta
+
+
+MAX_SIDE = 100_000  # px: a scene side beyond this is no scene
+
+
+def _number(v: Any, lo: float, hi: float) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and lo <= float(v) <= hi
 
 
 def _verified(scene_dir: Path, meta: dict[str, Any], rel: str) -> Path:
@@ -274,7 +291,14 @@ def read_scene_input(scene_dir: str | Path, with_frames: bool = True) -> SceneIn
     leaves the descent frames out (the ``2d`` track)."""
     d = Path(scene_dir)
     meta = _load_meta(d)
-    return SceneInput(**_input_fields(d, meta, with_frames))
+    return _shaped(d, meta, SceneInput(**_input_fields(d, meta, with_frames)))
+
+
+def _shaped(d: Path, meta: dict[str, Any], si: SceneInput) -> SceneInput:
+    """``si``, refused when scene.json's shape is not its image's."""
+    if meta.get("shape") is not None and tuple(meta["shape"]) != si.shape:
+        raise InputError(f"{d / 'scene.json'}: shape {meta['shape']} but image.tif is {list(si.shape)}")
+    return si
 
 
 def read_scene(scene_dir: str | Path) -> Scene:
@@ -294,7 +318,7 @@ def read_scene(scene_dir: str | Path) -> Scene:
         true_poses = tuple(FramePose(im.R, im.t) for im, _ in _read_model(d, meta, "truth_poses"))
     return Scene(
         true_poses=true_poses,
-        input=SceneInput(**fields_),
+        input=_shaped(d, meta, SceneInput(**fields_)),
         truth=truth,
         craters=_read_features(_verified(d, meta, "craters.csv"), "depth_m"),
         rocks=_read_features(_verified(d, meta, "rocks.csv"), "height_m"),

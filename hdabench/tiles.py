@@ -280,6 +280,7 @@ def write_tiles(
             old = {}
         if old.get("format") != FORMAT:
             raise InputError(f"{out} holds something else than hdabench tiles; choose another --out")
+    ref.check_scenes(ids)  # a scene whose metadata was edited is refused by name
     st = TileSettings(size, stride, fmt, tuple(layers), ref.meta["sha256"])
     entry = {s["id"]: s for s in ref.meta["scenes"]}
     jobs = [

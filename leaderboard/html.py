@@ -39,6 +39,9 @@ from hdabench.leaderboard.render import (
     is_partial,
 )
 
+from hdabench.errors import IntegrityError
+from hdabench.verify import check_scene_json, check_suite_meta
+
 FEW_SCENES = 20
 N_BOOT = 2000
 
@@ -110,8 +113,12 @@ def _suite_scenes(r: dict[str, Any]) -> dict[str, dict[str, Any]]:
     if f is None or not f.is_file():
         return {}
     try:
-        return {s["id"]: s for s in json.loads(f.read_text(encoding="utf-8")).get("scenes", [])}
-    except (ValueError, KeyError, TypeError):
+        meta = json.loads(f.read_text(encoding="utf-8"))
+        check_suite_meta(f.parent, meta)
+        if meta.get("sha256") != (r.get("_run", {}).get("suite") or {}).get("sha256"):
+            return {}  # the folder now holds another suite than the run scored
+        return {s["id"]: s for s in meta.get("scenes", [])}
+    except (ValueError, KeyError, TypeError, IntegrityError):
         return {}
 
 
@@ -295,12 +302,18 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
     t = _scenes(r)
     if t is None or folder is None or not maps.is_dir():
         return f"<p>No gallery for {html.escape(str(r['method']))}: its run has no saved maps.</p>"
-    cards = []
+    cards, changed = [], []
+    entries = _suite_scenes(r)
     for _, row in t.iterrows():
         sid = str(row["scene"])
         f = maps / f"{sid}.npz"
         sd = Path(folder) / "scenes" / sid
         if not f.is_file() or not (sd / "scene.json").is_file():
+            continue
+        try:
+            check_scene_json(sd, (entries.get(sid) or {}).get("scene_sha256"))
+        except IntegrityError:
+            changed.append(sid)  # not the scene the run scored: not drawn
             continue
         with np.load(f) as z:
             safety, shape, sites = z["safety"], z["shape"], z["sites"]
@@ -321,7 +334,13 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
         img = f"<img alt='{html.escape(sid)}' src='{_png(fig, jpeg=True)}'>"
         cards.append(f"<figure>{img}<figcaption>{html.escape(caption)}</figcaption></figure>")
     name = html.escape(f"{r['method']} / {Path(r['_path']).name}")
-    return f"<h4>Gallery: {name}</h4><div class='gallery'>" + "".join(cards) + "</div>"
+    note = (
+        f"<p class='note'>Not drawn: {html.escape(', '.join(changed))} (the scene on disk is not the "
+        "one the run scored: hdabench verify says what differs).</p>"
+        if changed
+        else ""
+    )
+    return f"<h4>Gallery: {name}</h4>{note}<div class='gallery'>" + "".join(cards) + "</div>"
 
 
 def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, gallery: str | None = None) -> str:
