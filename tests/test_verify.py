@@ -79,7 +79,7 @@ def test_an_edited_suite_json_and_a_changed_layer_are_found(copy, capsys):
         open_suite(str(copy))
     meta["scenes"][0]["scene_sha256"] = "0" * 64
     (copy / "suite.json").write_text(json.dumps(meta, indent=1))
-    with pytest.raises(IntegrityError, match="suite.json was edited"):
+    with pytest.raises(IntegrityError, match=r"suite\.json was edited"):
         open_suite(str(copy))
     other = meta["scenes"][2]["id"]
     with (copy / "scenes" / other / "safe.tif").open("r+b") as f:

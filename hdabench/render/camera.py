@@ -156,7 +156,7 @@ def project(
     cam: PinholeCamera, R: NDArray[np.floating], t: NDArray[np.floating], points: NDArray[np.floating]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Pixel coordinates (n, 2: u, v) and depths (n, metres along the optical axis) of world points."""
-    xc = np.asarray(points, dtype=np.float64) @ np.asarray(R, dtype=np.float64).T + np.asarray(
+    xc = rows_times(np.asarray(points, dtype=np.float64), np.asarray(R, dtype=np.float64).T) + np.asarray(
         t, dtype=np.float64
     )
     z = xc[:, 2]
@@ -188,9 +188,17 @@ def rays_through(
     d[..., 0] = (uu - cam.cx) / cam.fx
     d[..., 1] = (np.asarray(v, dtype=np.float64) - cam.cy) / cam.fy
     d[..., 2] = 1.0
-    d = d @ Rm  # rows of R are the camera axes in world coordinates: world dir = R.T @ d
+    d = rows_times(d, Rm)  # rows of R are the camera axes in world coordinates: world dir = R.T @ d
     d /= np.linalg.norm(d, axis=-1, keepdims=True)
     return -Rm.T @ np.asarray(t, dtype=np.float64), d
+
+
+def rows_times(v: NDArray[np.floating], M: NDArray[np.floating]) -> NDArray[np.float64]:
+    """``v @ M`` for vectors of 3 on the last axis of ``v`` and a 3x3 ``M``, as products summed
+    in order (no BLAS kernel, whose fused multiply-adds depend on the CPU): the same bits on
+    every machine."""
+    v = np.asarray(v, np.float64)
+    return np.asarray(v[..., 0:1] * M[0] + v[..., 1:2] * M[1] + v[..., 2:3] * M[2], np.float64)
 
 
 def check_rotation(R: NDArray[np.floating], where: str) -> NDArray[np.float64]:

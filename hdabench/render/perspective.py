@@ -22,9 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hdabench import fixedmath as fm
 from hdabench.errors import HdabenchError
 from hdabench.render.camera import PinholeCamera, pixel_rays
-from hdabench.render.photometry import lunar_lambert, sun_vector, surface_normals
+from hdabench.render.photometry import dot3, lunar_lambert, sun_vector, surface_normals
 from hdabench.render.sensor import Sensor, expose
 
 PERSPECTIVE_VERSION = "perspective-1"
@@ -173,10 +174,10 @@ def render_radiance(
     s = sun_vector(incidence_deg, azimuth_deg)
     start = p + normals * SHADOW_EPS_M
     shadowed = scene.occluded(start, np.broadcast_to(s, start.shape))
-    mu0 = np.clip(normals @ s, 0.0, None)
+    mu0 = np.clip(dot3(normals, s), 0.0, None)
     view = -d[hit]
     mu = np.clip(np.einsum("ij,ij->i", normals, view), 1e-6, None)
-    phase = np.degrees(np.arccos(np.clip(view @ s, -1.0, 1.0)))
+    phase = np.degrees(fm.arccos(np.clip(dot3(view, s), -1.0, 1.0)))
     radiance = np.zeros(d.shape[0])
     radiance[hit] = np.where(shadowed, 0.0, lunar_lambert(mu0, mu, phase, albedo))
     shadow = np.zeros(d.shape[0], bool)

@@ -15,6 +15,8 @@ away from the sun (mu0 <= 0) are black.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -31,8 +33,16 @@ def mcewen_l(phase_deg: float) -> float:
 
 def sun_vector(incidence_deg: float, azimuth_deg: float) -> NDArray[np.float64]:
     """Unit vector towards the sun in (east, north, up)."""
-    i, az = np.radians(incidence_deg), np.radians(azimuth_deg)
-    return np.array([np.sin(i) * np.sin(az), np.sin(i) * np.cos(az), np.cos(i)])
+    i, az = math.radians(incidence_deg), math.radians(azimuth_deg)
+    return np.array([math.sin(i) * math.sin(az), math.sin(i) * math.cos(az), math.cos(i)])
+
+
+def dot3(v: NDArray[np.floating], s: NDArray[np.floating]) -> NDArray[np.float64]:
+    """``v @ s`` over the last axis (length 3) as three products summed in order: no BLAS
+    kernel, whose fused multiply-adds and summation order depend on the CPU (OpenBLAS picks
+    them per core type), so the bits are the same on every machine."""
+    v = np.asarray(v, np.float64)
+    return np.asarray(v[..., 0] * s[0] + v[..., 1] * s[1] + v[..., 2] * s[2], np.float64)
 
 
 def surface_normals(dem_m: NDArray[np.floating], gsd_m: float) -> NDArray[np.float64]:
@@ -57,7 +67,7 @@ def reflectance(
     if not 0.0 <= incidence_deg < 90.0:
         raise InputError(f"sun incidence must be in [0, 90) deg for a lit scene, got {incidence_deg}")
     n = surface_normals(dem_m, gsd_m)
-    mu0 = np.clip(n @ sun_vector(incidence_deg, azimuth_deg), 0.0, None)
+    mu0 = np.clip(dot3(n, sun_vector(incidence_deg, azimuth_deg)), 0.0, None)
     if model == "lambert":
         out = np.asarray(albedo) * mu0
     else:

@@ -9,6 +9,8 @@ leaves the grid (terrain beyond the grid is unknown and taken as not occluding).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
@@ -55,9 +57,11 @@ def cast_shadows(
     if not 0 < step_px <= 1:
         raise InputError(f"step_px must be in (0, 1], got {step_px}")
     z = np.ascontiguousarray(dem_m, dtype=np.float64)
-    az = np.radians(azimuth_deg)
-    elev = np.radians(90.0 - incidence_deg)
+    az = math.radians(azimuth_deg)  # scalars through libm: the same bits on every CPU
+    elev = math.radians(90.0 - incidence_deg)
     out = np.zeros(z.shape, dtype=np.bool_)
     zmax = float(np.nanmax(z))
-    _shadow_kernel(z, np.sin(az) * step_px, -np.cos(az) * step_px, np.tan(elev) * gsd_m * step_px, zmax, out)
+    _shadow_kernel(
+        z, math.sin(az) * step_px, -math.cos(az) * step_px, math.tan(elev) * gsd_m * step_px, zmax, out
+    )
     return out

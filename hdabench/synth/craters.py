@@ -28,12 +28,14 @@ Gaussian of sigma = sqrt(2 kappa t) equals diffusing the whole surface.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter
 
+from hdabench import fixedmath as fm
 from hdabench.errors import InputError
 
 NPF_MOON = (
@@ -82,7 +84,7 @@ def neukum_n1km(age_gyr: float, body: str = "moon") -> float:
     """N(>=1 km) per km^2 on a surface of ``age_gyr`` (Neukum et al. 2001, eq. 5, with
     the linear term 10^a0; Mars: Hartmann & Neukum 2001)."""
     pf = production(body)
-    return float(pf.c_exp * (np.exp(6.93 * age_gyr) - 1.0) + pf.c_lin * age_gyr)
+    return float(pf.c_exp * (math.exp(6.93 * age_gyr) - 1.0) + pf.c_lin * age_gyr)
 
 
 def npf_cumulative(
@@ -95,9 +97,9 @@ def npf_cumulative(
         raise InputError(
             f"the {body} production function is valid for {pf.d_min_m:g} m <= D <= {pf.d_max_m / 1e3:g} km"
         )
-    x = np.log10(d / 1000.0)
+    x = fm.log10(d / 1000.0)  # fixedmath: the same bits on every CPU
     logn = np.polynomial.polynomial.polyval(x, pf.coefficients)
-    per_km2 = 10.0**logn * neukum_n1km(age_gyr, body) / 10 ** pf.coefficients[0]
+    per_km2 = fm.power(10.0, logn) * neukum_n1km(age_gyr, body) / 10 ** pf.coefficients[0]
     return np.asarray(per_km2 / 1e6, dtype=np.float64)
 
 
@@ -175,12 +177,12 @@ def sample_diameters(cum, d_min: float, d_max: float, area_m2: float, rng: np.ra
 
 def pike_depth_m(d_m: NDArray[np.floating] | float) -> NDArray[np.float64]:
     """Fresh simple-crater depth (m), Pike (1977): d = 0.196 D^1.010 (km)."""
-    return 1000.0 * 0.196 * (np.asarray(d_m, dtype=np.float64) / 1000.0) ** 1.010
+    return 1000.0 * 0.196 * fm.power(np.asarray(d_m, dtype=np.float64) / 1000.0, 1.010)
 
 
 def pike_rim_height_m(d_m: NDArray[np.floating] | float) -> NDArray[np.float64]:
     """Fresh simple-crater rim height (m), Pike (1977): h = 0.036 D^1.014 (km)."""
-    return 1000.0 * 0.036 * (np.asarray(d_m, dtype=np.float64) / 1000.0) ** 1.014
+    return 1000.0 * 0.036 * fm.power(np.asarray(d_m, dtype=np.float64) / 1000.0, 1.014)
 
 
 def crater_profile(r_over_R: NDArray[np.floating], depth: float, rim: float, floor_frac: float):  # type: ignore[no-untyped-def]
@@ -191,7 +193,7 @@ def crater_profile(r_over_R: NDArray[np.floating], depth: float, rim: float, flo
     inside = -depth + (depth + rim) * wall**2
     xo = np.clip(x, 1.0, None)
     taper = np.clip(1.0 - ((xo - 1.0) / 2.0) ** 2, 0.0, 1.0) ** 2  # smooth cut to 0 at 3 R
-    outside = rim * xo**-3.0 * taper
+    outside = rim * fm.power(xo, -3.0) * taper
     return np.where(x <= 1.0, inside, outside)
 
 

@@ -8,9 +8,12 @@ with H ~ 0.7-0.95 at metre scales (Shepard et al. 2001, JGR 106, 32777).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
+from hdabench import fixedmath as fm
 from hdabench.errors import InputError
 
 
@@ -34,18 +37,18 @@ def fractal_surface(
     fx = np.fft.rfftfreq(shape[1])[None, :]
     f = np.hypot(fx, fy)
     f[0, 0] = 1.0
-    amp = f ** (-(hurst + 1.0))
+    amp = fm.power(f, -(hurst + 1.0))  # the same bits on every CPU (hdabench.fixedmath)
     amp[0, 0] = 0.0
     spec = amp * (rng.normal(size=f.shape) + 1j * rng.normal(size=f.shape))
     z = np.fft.irfft2(spec, s=shape)
     if rms_slope_deg == 0.0:
         return np.zeros(shape, np.float32)
     gy, gx = np.gradient(z, gsd_m)
-    z *= np.tan(np.radians(rms_slope_deg)) / np.sqrt(np.mean(gx**2 + gy**2))
+    z *= math.tan(math.radians(rms_slope_deg)) / np.sqrt(np.mean(gx**2 + gy**2))
     return z.astype(np.float32)
 
 
 def rms_slope_deg(z: NDArray[np.floating], gsd_m: float) -> float:
     """Pixel-baseline RMS slope of a height grid (deg), central differences."""
     gy, gx = np.gradient(np.asarray(z, dtype=np.float64), gsd_m)
-    return float(np.degrees(np.arctan(np.sqrt(np.mean(gx**2 + gy**2)))))
+    return math.degrees(math.atan(math.sqrt(float(np.mean(gx**2 + gy**2)))))

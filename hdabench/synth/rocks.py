@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.special import exp1
 
+from hdabench import fixedmath as fm
 from hdabench.errors import InputError
 
 HEIGHT_FRAC = 0.5
@@ -32,21 +33,21 @@ def golombek_q(k: float) -> float:
 
 def fractional_area(d_m: NDArray[np.floating] | float, k: float) -> NDArray[np.float64]:
     """F(>=D): fraction of the ground covered by rocks of diameter >= D."""
-    return k * np.exp(-golombek_q(k) * np.asarray(d_m, dtype=np.float64))
+    return k * fm.exp(-golombek_q(k) * np.asarray(d_m, dtype=np.float64))  # fixedmath: CPU-independent
 
 
 def number_density(d_m: NDArray[np.floating] | float, k: float) -> NDArray[np.float64]:
     """n(D) = 4 k q exp(-q D) / (pi D^2): rocks per m^2 per m of diameter."""
     q = golombek_q(k)
     d = np.asarray(d_m, dtype=np.float64)
-    return 4 * k * q * np.exp(-q * d) / (np.pi * d**2)
+    return 4 * k * q * fm.exp(-q * d) / (np.pi * d**2)
 
 
 def cumulative_number(d_m: NDArray[np.floating] | float, k: float) -> NDArray[np.float64]:
     """N(>=D) rocks per m^2 implied by F(D) (closed form with E1)."""
     q = golombek_q(k)
     d = np.asarray(d_m, dtype=np.float64)
-    return 4 * k * q / np.pi * (np.exp(-q * d) / d - q * exp1(q * d))
+    return 4 * k * q / np.pi * (fm.exp(-q * d) / d - q * exp1(q * d))
 
 
 def stamp_rock(

@@ -9,6 +9,7 @@ appear at the edges with the right density.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,8 +68,8 @@ def generate_terrain(tc: TerrainClass, size: int, gsd_m: float, rng: np.random.G
         # centre beyond one corner so that the rim and the ejecta blanket cross the scene
         ang = rng.uniform(0, 2 * np.pi)
         dist = 0.5 * extent + 0.3 * d_big
-        x = size / 2 + np.cos(ang) * dist / gsd_m
-        y = size / 2 + np.sin(ang) * dist / gsd_m
+        x = size / 2 + math.cos(ang) * dist / gsd_m
+        y = size / 2 + math.sin(ang) * dist / gsd_m
         craters.add(x, y, d_big, stamp_crater(z, x, y, d_big, gsd_m, tc.craters.floor_frac, 0.0))
         ejecta = (x, y, d_big / 2 / gsd_m)
 

@@ -35,6 +35,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from hdabench import fixedmath as fm
 from hdabench.errors import InputError
 from hdabench.landers import LanderProfile
 from hdabench.truth import kernels
@@ -187,7 +188,7 @@ def _plane(zf: NDArray[np.float32], grid: FootprintGrid):  # type: ignore[no-unt
     resid = np.empty_like(c)
     kernels.max_residual(zf, half_w, c, a, b, True, resid)
     g = np.hypot(a, b) / grid.gsd_m
-    slope = np.degrees(np.arctan(g))
+    slope = np.degrees(fm.arctan(g))  # fixedmath: the same bits on every CPU
     rough = resid / np.sqrt(1.0 + g * g)
     return slope.astype(np.float32), rough.astype(np.float32)
 
@@ -211,7 +212,7 @@ def _pads(zf: NDArray[np.float32], grid: FootprintGrid, step_deg: float, worst_t
         gx2, gy2, has2,
     )  # fmt: skip
     g2 = (gx * gx + gy * gy) / np.float32(grid.gsd_m**2)
-    slope = np.degrees(np.arctan(np.sqrt(g2.max(axis=0))))
+    slope = np.degrees(fm.arctan(np.sqrt(g2.max(axis=0))))
     cosk = g2  # in place: 1 / sqrt(1 + g^2), no second array of the orientations' size
     cosk += 1.0
     np.sqrt(cosk, out=cosk)

@@ -23,6 +23,7 @@ from itertools import combinations
 import numpy as np
 from numpy.typing import NDArray
 
+from hdabench import fixedmath as fm
 from hdabench.errors import InputError
 
 
@@ -97,8 +98,8 @@ def pad_layout(footprint_radius_px: float, pad_radius_px: float, n_pads: int, st
     orient = np.arange(n_orient) * step_deg
     az = np.deg2rad(orient[:, None] + np.arange(n_pads)[None, :] * period)
     # truncation (not rounding) keeps |offset| <= ring, so pad disks stay in the footprint
-    dx = np.trunc(ring * np.sin(az) + 0.0).astype(np.int64)
-    dy = np.trunc(-ring * np.cos(az) + 0.0).astype(np.int64)
+    dx = np.trunc(ring * fm.sin(az) + 0.0).astype(np.int64)  # fixedmath: CPU-independent bits
+    dy = np.trunc(-ring * fm.cos(az) + 0.0).astype(np.int64)
     offsets = np.stack([dy, dx], axis=-1)
 
     tris = list(combinations(range(n_pads), 3))

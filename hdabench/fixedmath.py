@@ -1,0 +1,68 @@
+"""Elementwise transcendental functions that give the same bits on every x86-64 CPU.
+
+numpy dispatches its ufuncs at run time on the CPU's features: on an AVX-512 machine
+``np.exp``, ``np.log10``, ``np.power``, ``np.sin``, ``np.cos``, ``np.arctan`` and
+``np.arccos`` of a float array run numpy's own AVX-512 kernels or Intel's SVML, whose
+results differ in the last bits from the C library's that numpy calls elsewhere (an AVX2
+machine, or with the dispatch switched off by ``NPY_DISABLE_CPU_FEATURES``). A scene
+generated with them is then another scene, with another sha256. The generator and the
+truth kernels use these instead: numba-compiled loops that call the C library's scalar
+function for each element (glibc's libm, the function numpy's own baseline loop calls;
+numba without ``fastmath`` neither contracts nor vectorises such calls), so their bits are
+numpy's baseline bits on every CPU with the same libm (``tests/test_fixedmath.py`` checks
+it against numpy with its dispatch off, ``benchmarks/dispatch_check.py`` builds a suite
+with each dispatch switched).
+
+Each takes and returns float64 or float32 arrays (or scalars), like the numpy ufunc.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+_UNARY = ["float32(float32)", "float64(float64)"]  # numpy takes the first loop that fits
+_BINARY = ["float32(float32, float32)", "float64(float64, float64)"]
+
+
+@numba.vectorize(_UNARY, cache=True)
+def exp(x):  # type: ignore[no-untyped-def]
+    """e**x."""
+    return math.exp(x)
+
+
+@numba.vectorize(_UNARY, cache=True)
+def log10(x):  # type: ignore[no-untyped-def]
+    """Base-10 logarithm."""
+    return math.log10(x)
+
+
+@numba.vectorize(_BINARY, cache=True)
+def power(x, y):  # type: ignore[no-untyped-def]
+    """x**y (C pow)."""
+    return math.pow(x, y)
+
+
+@numba.vectorize(_UNARY, cache=True)
+def sin(x):  # type: ignore[no-untyped-def]
+    """Sine (radians)."""
+    return math.sin(x)
+
+
+@numba.vectorize(_UNARY, cache=True)
+def cos(x):  # type: ignore[no-untyped-def]
+    """Cosine (radians)."""
+    return math.cos(x)
+
+
+@numba.vectorize(_UNARY, cache=True)
+def arctan(x):  # type: ignore[no-untyped-def]
+    """Arc tangent (radians)."""
+    return math.atan(x)
+
+
+@numba.vectorize(_UNARY, cache=True)
+def arccos(x):  # type: ignore[no-untyped-def]
+    """Arc cosine (radians); NaN outside [-1, 1]."""
+    return math.acos(x) if -1.0 <= x <= 1.0 else math.nan
