@@ -295,6 +295,8 @@ def evaluate(
             "folder": str(suite_ref.folder),
             "split": split,
             "generator_version": suite_ref.meta.get("generator_version"),
+            "generator": suite_ref.meta.get("generator"),
+            "built_from": suite_ref.meta.get("built_from"),
         },
         "metrics": {
             "version": cfg.hda.version,

@@ -126,3 +126,45 @@ def verify_suite(folder: Path, meta: dict[str, Any]) -> VerifyReport:
             "they are never used"
         )
     return rep
+
+
+def layer_differences(a: Path, b: Path) -> dict[str, str]:
+    """How two builds of one suite differ, layer by layer: for every layer file whose sha256
+    differs in some scene both hold, the number of such scenes and, for a raster, the largest
+    absolute difference and the fraction of pixels that differ (e.g. ``image.tif``: "3 of 32
+    scenes, max |diff| 0.000244, 1.2e-06 of pixels"). Empty when the layers are the same."""
+    import numpy as np
+    import rasterio
+
+    def table(folder: Path) -> dict[str, dict[str, str]]:
+        out = {}
+        for sj in sorted(folder.glob("scenes/*/scene.json")):
+            out[sj.parent.name] = json.loads(sj.read_text(encoding="utf-8")).get("sha256", {})
+        return out
+
+    ta, tb = table(a), table(b)
+    common = sorted(set(ta) & set(tb))
+    found: dict[str, list[tuple[float, float]]] = {}
+    for sid in common:
+        for rel, h in ta[sid].items():
+            if tb[sid].get(rel) == h:
+                continue
+            stat = (float("nan"), float("nan"))
+            if rel.endswith(".tif"):
+                pa, pb = a / "scenes" / sid / rel, b / "scenes" / sid / rel
+                with rasterio.open(pa) as fa, rasterio.open(pb) as fb:
+                    xa, xb = fa.read().astype(np.float64), fb.read().astype(np.float64)
+                if xa.shape == xb.shape:
+                    d = np.abs(xa - xb)
+                    both = np.isnan(xa) & np.isnan(xb)
+                    d[both] = 0.0
+                    stat = (float(np.nanmax(d)) if d.size else 0.0, float(np.mean(d != 0)))
+            found.setdefault(rel, []).append(stat)
+    out = {}
+    for rel, stats in sorted(found.items()):
+        text = f"{len(stats)} of {len(common)} scenes"
+        if rel.endswith(".tif") and stats:
+            text += (f", max |diff| {max(s[0] for s in stats):.3g}, "
+                     f"{np.mean([s[1] for s in stats]):.2g} of pixels")  # fmt: skip
+        out[rel] = text
+    return out

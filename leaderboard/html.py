@@ -35,7 +35,10 @@ from hdabench.leaderboard.render import (
     _label,
     _metrics_of,
     _table_rows,
+    bits_differ,
+    bits_note,
     changed_params,
+    group_sha256,
     is_partial,
 )
 
@@ -349,7 +352,12 @@ def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, galle
     out_dir = Path(out).parent if out is not None else None
     body = ["<h1>hdabench leaderboard</h1>"]
     groups: dict[GroupKey, list[dict[str, Any]]] = _groups(rows)
-    for key, g in groups.items():
+    toc = "".join(
+        f"<li><a href='#group-{i}'>{html.escape(key.title(group_sha256(g)))}</a> ({len(g)} runs)</li>"
+        for i, (key, g) in enumerate(groups.items())
+    )
+    body.append(f"<nav class='toc'><p>Groups (primary track first):</p><ol>{toc}</ol></nav>")
+    for i, (key, g) in enumerate(groups.items()):
         defs = _metrics_of(g)
         cis = {}
         n_scenes = 0
@@ -358,7 +366,7 @@ def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, galle
             if t is not None and "p_safe_top1" in t:
                 cis[r["_path"]] = bootstrap_ci(t["p_safe_top1"].to_numpy(np.float64))
                 n_scenes = max(n_scenes, len(t))
-        body.append(f"<h2>{html.escape(key.title())}</h2>")
+        body.append(f"<h2 id='group-{i}'>{html.escape(key.title(group_sha256(g)))}</h2>")
         if n_scenes and n_scenes < FEW_SCENES:
             body.append(
                 f"<p class='note'>{n_scenes} scenes are few: the bracket after p_safe_top1 is a bootstrap "
@@ -368,6 +376,9 @@ def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, galle
         body.append(_table(g, defs, cis))
         if any(is_partial(r) for r in g):
             body.append("<p><em>partial runs (a subset of the split) are listed last and not ranked</em></p>")
+        if any(bits_differ(r, g) for r in g):
+            notes = bits_note(g).splitlines()
+            body.append("".join(f"<p class='note'>{html.escape(line)}</p>" for line in notes))
         body.append("<h3>Breakdowns</h3>" + _breakdowns(g))
         body.append("<h3>Runs</h3>" + _runs(g, out_dir))
         body.append(_gallery(g, gallery))

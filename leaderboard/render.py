@@ -2,9 +2,14 @@
 
 Every ``summary.json`` found under the given paths is one row, read with the ``run.json``
 beside it. Rows are ranked together only when they were scored on the same thing: the
-same suite *content* (its sha256, not only its name: two ingests of one product at other
-resolutions, or a suite built with another ``--seed``, are other suites), split, track
-(and lidar profile), metrics version and signature, and truth definition. Within a group,
+same suite (for a suite built from a definition, the definition: its name, which names
+another ``--seed`` or ``--frames``, and generator version; for an ingest or a sweep
+variant, its content sha256, since two ingests of one product at other resolutions share
+a name), split, track (and lidar profile), metrics version and signature, and truth
+definition. The suite's bits are checked as integrity: a row scored on a build whose
+sha256 differs from its group's (the same definition built on another CPU or software
+stack) is flagged, with how far the layers differ where both folders are here. Groups come
+in track order, the primary track ``2d`` first. Within a group,
 complete runs are ranked by ``p_safe_top1`` (higher is better), then ``false_safe_rate``
 (lower is better); partial runs (``--limit``, or interrupted) are listed apart, unranked.
 
@@ -20,6 +25,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -73,7 +79,7 @@ class GroupKey:
     """What makes results comparable (module docstring)."""
 
     suite: str
-    suite_sha256: str
+    suite_identity: str  # a built suite's definition (name, generator version), else its sha256
     split: str
     track: str
     metrics_version: str
@@ -81,12 +87,41 @@ class GroupKey:
     truth_definition: str
     suite_seed: str
 
-    def title(self) -> str:
+    def title(self, suite_sha256: str = "") -> str:
         seed = f", seed {self.suite_seed}" if self.suite_seed else ""
+        what = f"suite sha256 {suite_sha256[:12]}" if suite_sha256 else "suite"
+        defined = f"{self.suite_identity}, " if not _is_sha256(self.suite_identity) else ""
         return (
             f"{self.suite} [{self.split}], {self.track} track, metrics {self.metrics_version}, "
-            f"truth {self.truth_definition or '?'} (suite sha256 {self.suite_sha256[:12]}{seed})"
+            f"truth {self.truth_definition or '?'} ({defined}{what}{seed})"
         )
+
+
+def _is_sha256(text: str) -> bool:
+    return len(text) == 64 and all(c in "0123456789abcdef" for c in text)
+
+
+def suite_sha256(r: dict[str, Any]) -> str:
+    """The sha256 of the suite a row was scored on."""
+    run = r.get("_run", {})
+    return str(r.get("suite_sha256") or run.get("suite", {}).get("sha256") or "?")
+
+
+def suite_identity(r: dict[str, Any]) -> str:
+    """What a row's suite *is*: for a suite built from a definition (``hdabench build``; its
+    name is the definition's, with ``-seedS`` / ``-framesN`` for other draws), that
+    definition and the generator version, so a build whose bits differ on another CPU or
+    software stack is ranked with it and flagged (:func:`bits_differ`); for an ingest or a
+    sweep variant, whose options are not in its name, the content sha256."""
+    from hdabench.suites import SUITES
+
+    s = r.get("_run", {}).get("suite") or {}
+    name = str(r.get("suite") or s.get("name") or "?")
+    base = str(s.get("built_from") or re.sub(r"(-seed-?\d+|-frames\d+)+$", "", name))
+    generator = s.get("generator")
+    built = base in SUITES and generator in (None, "hdabench.synth")
+    version = s.get("generator_version")
+    return f"{name}, generator {version or '?'}" if built else suite_sha256(r)
 
 
 def _key(r: dict[str, Any]) -> GroupKey:
@@ -96,7 +131,7 @@ def _key(r: dict[str, Any]) -> GroupKey:
     seed = (run.get("seeds") or {}).get("suite")
     return GroupKey(
         str(r.get("suite", "?")),
-        str(r.get("suite_sha256") or run.get("suite", {}).get("sha256") or "?"),
+        suite_identity(r),
         str(r.get("split", "?")),
         f"{track} ({lidar})" if lidar else track,
         str(r.get("metrics_version", "?")),
@@ -104,6 +139,46 @@ def _key(r: dict[str, Any]) -> GroupKey:
         str(run.get("truth_definition") or ""),
         "" if seed is None else str(seed),
     )
+
+
+def group_sha256(g: list[dict[str, Any]]) -> str:
+    """The suite sha256 most of a group's complete rows were scored on (ties: the best row's)."""
+    shas = [suite_sha256(r) for r in g if not is_partial(r)] or [suite_sha256(r) for r in g]
+    return max(dict.fromkeys(shas), key=shas.count)
+
+
+def bits_differ(r: dict[str, Any], g: list[dict[str, Any]]) -> bool:
+    """A row scored on other bits of its group's suite definition than the group's."""
+    return suite_sha256(r) != group_sha256(g)
+
+
+def bits_note(g: list[dict[str, Any]]) -> str:
+    """A line per row whose suite bits differ from its group's, saying how far its layers
+    differ where both suite folders are here (:func:`hdabench.verify.layer_differences`)."""
+    from hdabench.verify import layer_differences
+
+    ref = group_sha256(g)
+    folder_of = {suite_sha256(r): (r.get("_run", {}).get("suite") or {}).get("folder") for r in g}
+    lines = []
+    for r in g:
+        if not bits_differ(r, g):
+            continue
+        a, b = folder_of.get(ref), folder_of.get(suite_sha256(r))
+        layers = layer_differences(Path(a), Path(b)) if a and b and a != b else None
+        how = (
+            "layers that differ: " + ", ".join(f"{k} ({v})" for k, v in layers.items())
+            if layers
+            else "the layers could not be compared here (both suite folders are needed)"
+        )
+        lines.append(
+            f"{BITS_MARK} {r.get('method')} / {Path(r['_path']).name}: scored on suite sha256 "
+            f"{suite_sha256(r)[:12]}, not the group's {ref[:12]}: the same definition built with "
+            f"other bits (another CPU or software stack); {how}"
+        )
+    return "\n".join(lines)
+
+
+BITS_MARK = "⚠"
 
 
 def is_partial(r: dict[str, Any]) -> bool:
@@ -139,13 +214,28 @@ def changed_params(r: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in params.items() if k not in base or base[k] != v}
 
 
+TRACK_ORDER = ("2d", "sequence", "lidar")  # the primary track first
+SPLIT_ORDER = ("test", "val", "train", "all")
+
+
+def _group_order(key: GroupKey) -> tuple[str, int, int, str]:
+    track = key.track.split(" ")[0]
+    return (
+        key.suite,
+        TRACK_ORDER.index(track) if track in TRACK_ORDER else len(TRACK_ORDER),
+        SPLIT_ORDER.index(key.split) if key.split in SPLIT_ORDER else len(SPLIT_ORDER),
+        key.track,
+    )
+
+
 def _groups(rows: list[dict[str, Any]]) -> dict[GroupKey, list[dict[str, Any]]]:
+    """Rows by group, the groups of a suite in track order (2d first), then split order."""
     groups: dict[GroupKey, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(_key(r), []).append(r)
     for g in groups.values():
         g.sort(key=lambda r: (is_partial(r), -_num(r, PRIMARY, 0.0), _num(r, SAFETY, 1.0)))
-    return groups
+    return dict(sorted(groups.items(), key=lambda kv: _group_order(kv[0])))
 
 
 def _num(r: dict[str, Any], key: str, default: float) -> float:
@@ -175,11 +265,11 @@ def _params_text(r: dict[str, Any], limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _info_cells(r: dict[str, Any], rank: str) -> list[str]:
+def _info_cells(r: dict[str, Any], rank: str, flag: bool = False) -> list[str]:
     return [
         rank,
         str(r.get("method", "?")),
-        Path(r["_path"]).name,
+        Path(r["_path"]).name + (f" {BITS_MARK}" if flag else ""),
         str(r.get("method_version", "")),
         _params_text(r) or "defaults",
         str(r.get("n_scenes", "")),
@@ -198,7 +288,7 @@ def _table_rows(g: list[dict[str, Any]], defs: list[hda_v1.MetricDef]) -> list[l
         else:
             rank += 1
             label = str(rank)
-        rows.append(_info_cells(r, label) + [_fmt(r.get(d.name), d) for d in defs])
+        rows.append(_info_cells(r, label, bits_differ(r, g)) + [_fmt(r.get(d.name), d) for d in defs])
     return rows
 
 
@@ -228,6 +318,7 @@ def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
             "n_failed",
             *names,
             "path",
+            "suite_bits_match_group",
         ]
     )
     for key, g in groups.items():
@@ -238,7 +329,7 @@ def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
             w.writerow(
                 [
                     key.suite,
-                    key.suite_sha256,
+                    suite_sha256(r),
                     key.split,
                     key.track,
                     key.metrics_version,
@@ -255,6 +346,7 @@ def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
                     r.get("n_failed"),
                     *[repr(float(r[n])) if isinstance(r.get(n), int | float) else "" for n in names],
                     r["_path"],
+                    not bits_differ(r, g),
                 ]
             )
     return buf.getvalue()
@@ -280,11 +372,13 @@ def render(
         head = INFO_HEAD + [_label(d) for d in defs]
         body = _table_rows(g, defs)
         note = "partial runs (a subset of the split) are listed last and not ranked"
-        parts.append(f"### {key.title()}\n")
+        parts.append(f"### {key.title(group_sha256(g))}\n")
         parts.append("| " + " | ".join(head) + " |")
         parts.append("|---:|" + "|".join("---" for _ in head[1:]) + "|")
         parts += ["| " + " | ".join(b) + " |" for b in body]
         if any(is_partial(r) for r in g):
             parts.append(f"\n_{note}_")
+        if any(bits_differ(r, g) for r in g):
+            parts.append("\n" + "\n".join(f"_{line}_" for line in bits_note(g).splitlines()))
         parts.append("")
     return "\n".join(parts) + "\n"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 
 import pytest
@@ -126,3 +128,66 @@ def test_the_reproduce_command_runs_where_the_reader_is() -> None:
     assert got == params
     r["_run"]["suite"] = {"folder": "/data/my ingest", "name": "ingest-x"}
     assert "--suite '/data/my ingest'" in _command(r)  # an ingested folder keeps its path, quoted
+
+
+def _built_run(path, method, p, sha, track="2d", version="0.1.1"):  # type: ignore[no-untyped-def]
+    """A run on synth-moon-v1 (a suite built from its definition)."""
+    _run(path, method, p, sha=sha, track=track)
+    run = json.loads((path / "run.json").read_text())
+    run["suite"] = {"name": "synth-moon-v1", "sha256": sha, "generator": "hdabench.synth",
+                    "generator_version": version, "built_from": "synth-moon-v1"}  # fmt: skip
+    (path / "run.json").write_text(json.dumps(run))
+    s = json.loads((path / "summary.json").read_text())
+    s["suite"] = "synth-moon-v1"
+    (path / "summary.json").write_text(json.dumps(s))
+
+
+def test_a_built_suite_groups_by_its_definition_and_flags_other_bits(tmp_path):
+    """Issue 21: the same definition built on another CPU ranks with its group and is flagged
+    (not split off); another generator version is another group; 2d comes before lidar."""
+    _built_run(tmp_path / "r" / "lidar" / "a", "alhat", 0.9, "a" * 64, track="lidar")
+    _built_run(tmp_path / "r" / "x" / "default", "x", 0.6, "a" * 64)
+    _built_run(tmp_path / "r" / "y" / "default", "y", 0.7, "a" * 64)
+    _built_run(tmp_path / "r" / "z" / "default", "z", 0.8, "c" * 64)  # a build with other bits
+    _built_run(tmp_path / "r" / "old" / "default", "old", 0.5, "d" * 64, version="0.1.0")
+    md = render(collect([tmp_path / "r"]), "md")
+    titles = [line for line in md.splitlines() if line.startswith("### ")]
+    assert len(titles) == 3, titles
+    assert "2d track" in titles[0] and "generator 0.1.0" in titles[0]
+    assert "2d track" in titles[1] and "generator 0.1.1" in titles[1] and "aaaaaaaaaaaa" in titles[1]
+    assert "lidar track" in titles[2]
+    group = md[md.index(titles[1]) : md.index(titles[2])]
+    assert "| 1 | z | default ⚠ |" in group and "| 2 | y | default |" in group
+    assert "_⚠ z / default: scored on suite sha256 cccccccccccc, not the group's aaaaaaaaaaaa" in group
+    table = list(csv.DictReader(io.StringIO(render(collect([tmp_path / "r"]), "csv"))))
+    flags = {r["method"]: r["suite_bits_match_group"] for r in table}
+    assert flags == {"x": "True", "y": "True", "z": "False", "old": "True", "alhat": "True"}
+    html = render(collect([tmp_path / "r"]), "html")
+    assert html.index("group-0") < html.index("2d track") < html.index("lidar track")
+    assert "<nav class='toc'>" in html and "scored on suite sha256 cccccccccccc" in html
+
+
+def test_layer_differences_name_the_layers_and_how_far(eval_suite, tmp_path):
+    import shutil
+
+    import numpy as np
+    import rasterio
+
+    from hdabench.verify import layer_differences
+
+    other = tmp_path / "other"
+    shutil.copytree(eval_suite, other)
+    assert layer_differences(eval_suite, other) == {}
+    sj = sorted(other.glob("scenes/*/scene.json"))[0]
+    tif = sj.parent / "image.tif"
+    with rasterio.open(tif, "r+") as f:
+        a = f.read(1)
+        a[0, :4] += np.float32(0.25)
+        f.write(a, 1)
+    meta = json.loads(sj.read_text())
+    meta["sha256"]["image.tif"] = "0" * 64
+    sj.write_text(json.dumps(meta))
+    diff = layer_differences(eval_suite, other)
+    assert list(diff) == ["image.tif"]
+    n = len(list(other.glob("scenes/*")))
+    assert diff["image.tif"].startswith(f"1 of {n} scenes, max |diff| 0.25, ")
