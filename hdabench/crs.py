@@ -110,3 +110,21 @@ def body_of_crs(crs: CRS | None) -> str | None:
             if b.axis_range_m[0] <= radius <= b.axis_range_m[1]:
                 return b.name
     return None
+
+
+def describe_crs(wkt: str) -> str:
+    """A CRS in words: its name (with its EPSG code), or, where its WKT names are "unknown"
+    (a PROJ string turned into WKT), its projection and the sphere's radius or the
+    ellipsoid's axes, e.g. ``Mercator (1SP) on a sphere of radius 3396190 m``."""
+    crs = pyproj.CRS.from_wkt(wkt)
+    code = crs.to_epsg()
+    if crs.name and crs.name.lower() not in ("unknown", "unnamed", ""):
+        return f"{crs.name} (EPSG:{code})" if code else crs.name
+    op = crs.coordinate_operation
+    what = op.method_name if op is not None else ("geographic" if crs.is_geographic else "unnamed CRS")
+    e = crs.ellipsoid
+    if e is None:
+        return what
+    if e.inverse_flattening == 0 or e.semi_major_metre == e.semi_minor_metre:
+        return f"{what} on a sphere of radius {e.semi_major_metre:.0f} m"
+    return f"{what} on an ellipsoid of {e.semi_major_metre:g} m, 1/f {e.inverse_flattening:g}"

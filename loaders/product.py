@@ -27,7 +27,7 @@ from rasterio.errors import CRSError, NotGeoreferencedWarning, RasterioIOError
 from rasterio.warp import transform
 from rasterio.windows import Window
 
-from hdabench.crs import BODIES, body_of_crs, geographic_crs
+from hdabench.crs import BODIES, body_of_crs, describe_crs, geographic_crs
 from hdabench.errors import InputError
 
 MAX_PIXELS = 4_000_000_000  # refuse absurd label sizes before any allocation
@@ -322,7 +322,7 @@ def inspect(path: str | Path, block: int = 2048) -> ProductInfo:
 def format_info(info: ProductInfo) -> str:
     """Human-readable lines, like gdalinfo for planetary products."""
     unit = " m (height)" if info.kind == "dem" else ""
-    crs = (info.crs.split('"')[1] if info.crs and '"' in info.crs else info.crs) or "none (not map-projected)"
+    crs = describe_crs(info.crs) if info.crs else "none (not map-projected)"
     gsd = (
         f"gsd {info.gsd_m:g} m"
         if info.gsd_m is not None

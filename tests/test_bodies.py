@@ -126,3 +126,16 @@ def test_ingest_refuses_a_body_its_product_is_not_on(tmp_path):
     with pytest.raises(InputError, match="no terrain class is for the earth"):
         ingest([_plane(tmp_path, "utm-north")], tmp_path / "E", tile=128, target_gsd_m=0.05,
                augment="rocky-mare", log=lambda m: None)  # fmt: skip
+
+
+def test_info_names_a_crs_whose_wkt_names_are_unknown(tmp_path, capsys):
+    """A Mercator on the Mars sphere written from a PROJ string: its WKT says "unknown"."""
+    from hdabench.cli import main
+
+    crs = CRS.from_proj4(f"+proj=merc +lon_0=0 +k=1 +x_0=0 +y_0=0 +R={MARS_R} +units=m +no_defs")
+    dem = write_dem(tmp_path / "merc.tif", np.zeros((64, 64)), 10.0, crs, Affine(10.0, 0, 0, 0, -10.0, 0))
+    assert main(["info", str(dem)]) == 0
+    out = capsys.readouterr().out
+    assert "body mars, CRS Mercator (variant A) on a sphere of radius 3396190 m" in out
+    assert main(["info", str(_plane(tmp_path, "utm-north"))]) == 0
+    assert "body earth, CRS WGS 84 / UTM zone 33N (EPSG:32633)" in capsys.readouterr().out
