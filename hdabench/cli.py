@@ -731,14 +731,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
     Errors are one line on stderr with exit 2; SIGINT exits 130 and SIGTERM 143, saying how
-    to resume (work already finished is kept); a closed stdout (``| head``) ends quietly."""
+    to resume (work already finished is kept); a closed stdout (``| head``) ends quietly.
+    Both handlers are installed here, SIGINT's too: a process started with SIGINT ignored
+    (a background job of a shell script, as CI runs them) would otherwise ignore a Ctrl-C
+    or ``kill -INT`` and run on with its workers."""
     import signal
     import threading
     import warnings
 
-    old_term = None
+    old_term = old_int = None
     if threading.current_thread() is threading.main_thread():
         old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     resume = "the work finished so far is kept; run the same command again to resume"
     try:
         with warnings.catch_warnings():
@@ -779,6 +783,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
+        if old_int is not None:
+            signal.signal(signal.SIGINT, old_int)
 
 
 def entry_point() -> None:

@@ -11,8 +11,9 @@ workers' sentinels together, so it knows, for every job, whether it
 * died with its worker (a segfault, ``os._exit``, the OOM killer): the job reports the exit
   status, and a new worker takes the next job.
 
-Workers ignore SIGINT (Ctrl-C reaches the whole process group; the main process decides)
-and die with the main process (:func:`hdabench.procs.die_with_parent`). Leaving
+Workers ignore SIGINT (Ctrl-C reaches the whole process group; the main process decides),
+set before the signals the parent blocked around their start are unblocked, and die with
+the main process (:func:`hdabench.procs.die_with_parent`). Leaving
 :meth:`WorkerPool.run` for any reason, an exception included, kills every worker.
 """
 
@@ -31,6 +32,7 @@ from typing import Any
 from hdabench.procs import die_with_parent
 
 Runner = Callable[[Any], tuple[str, Any, float]]
+STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}  # blocked while a worker starts
 
 
 def pickled_result(result: tuple[str, Any, float]) -> bytes:
@@ -46,7 +48,10 @@ def pickled_result(result: tuple[str, Any, float]) -> bytes:
 def _worker_main(
     conn: Connection, init: Callable[..., None], initargs: tuple[Any, ...], run: Runner, parent: int
 ) -> None:
+    # the parent started this process with SIGINT and SIGTERM blocked (WorkerPool._start):
+    # ignore SIGINT before unblocking them, so that no Ctrl-C can land in between
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
     die_with_parent(parent)
     try:
         init(*initargs)
@@ -116,6 +121,10 @@ class WorkerPool:
         self._early_deaths = 0  # workers that died before they were ready, in a row
 
     def _start(self) -> _Worker:
+        """Start a worker with SIGINT and SIGTERM blocked in this thread, which the child
+        inherits (across ``fork`` and ``exec`` alike) until it has set its own disposition;
+        the worker is recorded before they are unblocked here, so a signal that arrives
+        meanwhile is delivered once the pool knows every worker it must kill."""
         here, there = self.ctx.Pipe(duplex=True)
         proc = self.ctx.Process(
             target=_worker_main,
@@ -123,10 +132,14 @@ class WorkerPool:
             daemon=True,
             name="hdabench-eval-worker",
         )
-        proc.start()
-        there.close()
-        w = _Worker(proc, here)
-        self.workers.append(w)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+        try:
+            proc.start()
+            there.close()
+            w = _Worker(proc, here)
+            self.workers.append(w)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         return w
 
     def _stop(self, w: _Worker) -> None:

@@ -240,3 +240,78 @@ def test_sigterm_stops_a_build_at_once(tmp_path: Path) -> None:
     _, alive = psutil.wait_procs(workers, timeout=10)
     assert not alive and time.time() - t0 < 10
     assert not (out / ".hdabench.lock").exists()
+
+
+def _marked(mark: str) -> list[psutil.Process]:
+    """Live processes whose environment carries ``mark`` (a run and every worker it started)."""
+    out = []
+    for p in psutil.process_iter():
+        with contextlib.suppress(psutil.Error):
+            if p.environ().get("HDABENCH_TEST_MARK") == mark and p.status() != psutil.STATUS_ZOMBIE:
+                out.append(p)
+    return out
+
+
+def test_a_signal_at_any_moment_of_pool_start_up_stops_the_run(eval_suite: Path, tmp_path: Path) -> None:
+    """Issue 21: SIGINT and SIGTERM at 50 moments spread over a run's start-up (the pool
+    starting its workers among them), beside a CPU hog, half the runs started with SIGINT
+    ignored as a script's background job is (0.1.1 then ignored Ctrl-C and ran on): each
+    exits 130 / 143 (or dies of the signal itself, before Python has started) within 10 s,
+    and leaves no worker behind."""
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        t0 = time.perf_counter()
+        probe = _hdabench("eval", f"{METHODS}:sleeper", "--suite", str(eval_suite), "--out",
+                          str(tmp_path / "probe"), "--quiet", "--workers", "2")  # fmt: skip
+        _workers_of(probe.pid)
+        startup = time.perf_counter() - t0  # until the first worker runs, on this machine now
+        probe.kill()
+        probe.wait()
+        moments = [startup * 1.3 * k / 49 for k in range(50)]
+        runs: list[tuple[subprocess.Popen[str], signal.Signals, float, str]] = []
+        failures: list[str] = []
+        per = 3  # runs at once, beside the hog
+        for batch in range(0, 50, per):
+            started = []
+            for k in range(batch, min(batch + per, 50)):
+                sig = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
+                mark = f"{os.getpid()}-{k}"
+                ignore = (k // 2) % 2 == 1
+                cmd = [sys.executable, "-m", "hdabench", "eval", f"{METHODS}:sleeper", "--suite",
+                       str(eval_suite), "--out", str(tmp_path / f"r{k}"), "--quiet", "--workers", "2"]  # fmt: skip
+                p = subprocess.Popen(
+                    cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                    env={**os.environ, "HDABENCH_TEST_MARK": mark, "PYTHONFAULTHANDLER": "1"},
+                    preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if ignore else None,
+                )  # fmt: skip
+                started.append((p, sig, moments[k], mark, time.perf_counter()))
+            for p, sig, at, mark, t_start in sorted(started, key=lambda s: s[2]):
+                time.sleep(max(0.0, t_start + at - time.perf_counter()))
+                os.killpg(p.pid, sig) if sig == signal.SIGINT else p.send_signal(sig)
+                runs.append((p, sig, at, mark))
+            for p, sig, at, mark in runs[-len(started) :]:
+                want = {signal.SIGINT: (130, -2), signal.SIGTERM: (143, -15)}[sig]
+                try:
+                    _, err = p.communicate(timeout=10)
+                except subprocess.TimeoutExpired:  # where it hangs: faulthandler dumps every thread
+                    p.send_signal(signal.SIGABRT)
+                    try:
+                        _, err = p.communicate(timeout=20)
+                    except subprocess.TimeoutExpired:
+                        err = "(no dump)"
+                    with contextlib.suppress(ProcessLookupError):
+                        os.killpg(p.pid, signal.SIGKILL)
+                    failures.append(f"{sig.name} at {at:.2f} s: no exit within 10 s; stderr:\n{err[-4000:]}")
+                    continue
+                if p.returncode not in want:
+                    failures.append(f"{sig.name} at {at:.2f} s: exit {p.returncode}: {err.strip()[-300:]}")
+                _, alive = psutil.wait_procs(_marked(mark), timeout=10)
+                if alive:
+                    failures.append(f"{sig.name} at {at:.2f} s: {len(alive)} process(es) left behind")
+                    for a in alive:
+                        with contextlib.suppress(psutil.Error):
+                            a.kill()
+        assert not failures, f"start-up took {startup:.2f} s; " + "; ".join(failures)
+    finally:
+        hog.kill()
+        hog.wait()
