@@ -278,7 +278,7 @@ def test_a_signal_at_any_moment_of_pool_start_up_stops_the_run(eval_suite: Path,
                 mark = f"{os.getpid()}-{k}"
                 ignore = (k // 2) % 2 == 1
                 cmd = [sys.executable, "-m", "hdabench", "eval", f"{METHODS}:sleeper", "--suite",
-                       str(eval_suite), "--out", str(tmp_path / f"r{k}"), "--quiet", "--workers", "2"]  # fmt: skip
+                       str(eval_suite), "--out", str(tmp_path / f"r{k}"), "--quiet", "--workers", "2"]
                 p = subprocess.Popen(
                     cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
                     env={**os.environ, "HDABENCH_TEST_MARK": mark, "PYTHONFAULTHANDLER": "1"},
