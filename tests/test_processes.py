@@ -76,6 +76,20 @@ def _hdabench(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen
     )
 
 
+def _dump_and_kill(p: subprocess.Popen[str]) -> str:
+    """A run that did not exit: its stderr with every thread's stack (faulthandler dumps them
+    on SIGABRT), then the whole process group killed."""
+    if p.poll() is None:
+        p.send_signal(signal.SIGABRT)
+    try:
+        _, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        err = "(its stderr is still open)"
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(p.pid, signal.SIGKILL)
+    return str(err)
+
+
 def _workers_of(pid: int, timeout: float = 20.0) -> list[psutil.Process]:
     end = time.time() + timeout
     while time.time() < end:
@@ -100,21 +114,14 @@ def test_a_signal_stops_a_hung_run_keeps_rows_and_says_how_to_resume(
     os.killpg(p.pid, sig) if sig == signal.SIGINT else p.send_signal(sig)  # Ctrl-C reaches the group
     try:
         _, err = p.communicate(timeout=30)
-    except subprocess.TimeoutExpired:  # say where it hangs: faulthandler dumps every thread on SIGABRT
+    except subprocess.TimeoutExpired:  # say where it hangs
         state = p.poll()
         try:
             alive: object = [(c.pid, c.status(), " ".join(c.cmdline()[:4]))
                              for c in psutil.Process(p.pid).children(True)]  # fmt: skip
         except psutil.Error as e:
             alive = repr(e)
-        if state is None:
-            p.send_signal(signal.SIGABRT)
-        try:
-            _, err = p.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            err = "(its stderr is still open)"
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(p.pid, signal.SIGKILL)
+        err = _dump_and_kill(p)
         raise AssertionError(
             f"no exit 30 s after {sig.name} (exit status then: {state}); children {alive}; stderr:\n{err}"
         ) from None
@@ -293,14 +300,8 @@ def test_a_signal_at_any_moment_of_pool_start_up_stops_the_run(eval_suite: Path,
                 want = {signal.SIGINT: (130, -2), signal.SIGTERM: (143, -15)}[sig]
                 try:
                     _, err = p.communicate(timeout=10)
-                except subprocess.TimeoutExpired:  # where it hangs: faulthandler dumps every thread
-                    p.send_signal(signal.SIGABRT)
-                    try:
-                        _, err = p.communicate(timeout=20)
-                    except subprocess.TimeoutExpired:
-                        err = "(no dump)"
-                    with contextlib.suppress(ProcessLookupError):
-                        os.killpg(p.pid, signal.SIGKILL)
+                except subprocess.TimeoutExpired:
+                    err = _dump_and_kill(p)
                     failures.append(f"{sig.name} at {at:.2f} s: no exit within 10 s; stderr:\n{err[-4000:]}")
                     continue
                 if p.returncode not in want:
