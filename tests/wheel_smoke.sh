@@ -37,6 +37,8 @@ assert builtin_profiles() and builtin_recipes(), "data files missing from the wh
 print(f"wheel-smoke: imports from {where.parent}")
 PY
 venv/bin/hdabench build synth-moon-tiny --quiet
+venv/bin/hdabench verify synth-moon-tiny --quiet >/dev/null \
+  || { echo "wheel-smoke: hdabench verify found differences in the suite it built" >&2; exit 1; }
 venv/bin/hdabench eval oracle --suite synth-moon-tiny --out "$work/results" --quiet
 venv/bin/python - "$work/results/synth-moon-tiny/oracle/default/summary.json" <<'PY'
 import json, sys
