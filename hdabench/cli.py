@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from hdabench import __version__
+from hdabench import __version__, interrupts
 from hdabench.errors import HdabenchError, InputError
 
 
@@ -708,14 +708,6 @@ _COMMANDS = {
 }
 
 
-class Terminated(BaseException):
-    """SIGTERM, raised in the main thread like KeyboardInterrupt is for SIGINT."""
-
-
-def _on_sigterm(signum: int, frame: object) -> None:
-    raise Terminated()
-
-
 MAX_MESSAGE = 400  # characters of an error message (a parser may quote a whole file)
 _ACCESS_ERRNOS = {errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM}
 
@@ -740,10 +732,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     import warnings
 
     old_term = old_int = None
+    interrupts.reset()
     if threading.current_thread() is threading.main_thread():
-        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
-        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+        old_term = signal.signal(signal.SIGTERM, interrupts.on_signal)
+        old_int = signal.signal(signal.SIGINT, interrupts.on_signal)
     resume = "the work finished so far is kept; run the same command again to resume"
+    said = {signal.SIGINT: ("interrupted (SIGINT)", 130), signal.SIGTERM: ("terminated (SIGTERM)", 143)}
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # numpy's on NaN-laden products
@@ -755,7 +749,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"hdabench: interrupted (SIGINT): {resume}", file=sys.stderr)
         return 130
-    except Terminated:
+    except interrupts.Terminated:
         print(f"hdabench: terminated (SIGTERM): {resume}", file=sys.stderr)
         return 143
     except BrokenPipeError:
@@ -780,6 +774,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             raise
         return 2
+    except BaseException:
+        sig = interrupts.pending()
+        if sig is None:
+            raise
+        # the signal's exception was turned into another one (an extension's ImportError)
+        what, code = said[signal.Signals(sig)]
+        print(f"hdabench: {what}: {resume}", file=sys.stderr)
+        return code
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)

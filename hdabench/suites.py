@@ -18,7 +18,7 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from hdabench import __version__
+from hdabench import __version__, interrupts
 from hdabench.atomic import write_text_atomic
 from hdabench.errors import HdabenchError, InputError, did_you_mean
 from hdabench.paths import suite_dir
@@ -336,6 +336,7 @@ def build_suite(
             if n_workers == 1:
                 for spec in todo:
                     _build_one(spec, str(scenes_dir))
+                    interrupts.check()  # a Ctrl-C swallowed in the build (hdabench.interrupts)
                     done += 1
                     if progress:
                         progress(done, len(specs))
@@ -345,6 +346,7 @@ def build_suite(
                     futures = [pool.submit(_build_one, spec, str(scenes_dir)) for spec in todo]
                     for fut in as_completed(futures):
                         fut.result()
+                        interrupts.check()
                         done += 1
                         if progress:
                             progress(done, len(specs))

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from hdabench import interrupts
 from hdabench.procs import die_with_parent
 
 Runner = Callable[[Any], tuple[str, Any, float]]
@@ -173,6 +174,7 @@ class WorkerPool:
             for _ in range(self.n):
                 self._start()
             while nxt is not None or any(w.job is not None for w in self.workers):
+                interrupts.check()  # a Ctrl-C whose first raise was swallowed (hdabench.interrupts)
                 if self.init_error is not None:
                     break
                 nxt = self._dispatch(nxt, queue)

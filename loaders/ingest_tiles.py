@@ -32,7 +32,7 @@ from hdabench.loaders.sequence import frames_seeing
 from hdabench.loaders.tiling import Ortho, TileSpec, open_ortho, ortho_tile, read_tile
 from numpy.typing import NDArray
 
-from hdabench import __version__
+from hdabench import __version__, interrupts
 from hdabench.memory import release_freed_memory
 from hdabench.procs import one_numba_thread, process_pool, resolve_workers
 from hdabench.render.nadir import RENDERER_VERSION, render_nadir
@@ -137,11 +137,13 @@ def run_tiles(
     if n == 1:
         for k in todo:
             yield make_tile(work, k, opened)
+            interrupts.check()  # a Ctrl-C swallowed while a tile was made (hdabench.interrupts)
         return
     with process_pool(n, mp_context=get_context("spawn"), initializer=_init_worker, initargs=(work,)) as pool:
         futures = [pool.submit(_pooled_tile, k) for k in todo]
         for fut in as_completed(futures):
             yield fut.result()
+            interrupts.check()
 
 
 _WORK: list[ProductWork] = []  # a pool worker's product (set by its initializer)

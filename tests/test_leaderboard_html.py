@@ -81,7 +81,13 @@ def test_the_page_works_in_chromium(page_file: Path) -> None:
         hrefs = page.evaluate(
             "Array.from(document.querySelectorAll('a[href]')).map(a => a.getAttribute('href'))"
         )
+        # the table of contents comes first and its links lead to the groups' headings
+        toc = [h for h in hrefs if h.startswith("#")]
+        assert toc and all(page.locator(f"h2{h}").count() == 1 for h in toc), toc
+        first_group = page.locator("h2").first.inner_text()
         browser.close()
     assert errors == []
-    assert hrefs and all((page_file.parent / h).is_file() for h in hrefs), hrefs
+    assert "2d track" in first_group, first_group  # the page opens on the primary track
+    files = [h for h in hrefs if not h.startswith("#")]
+    assert files and all((page_file.parent / h).is_file() for h in files), files
     assert "partial runs" in text and "scenes are few" in text and "reproduce:" in text
