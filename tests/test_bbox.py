@@ -84,13 +84,11 @@ R_BODY = {"moon": 1737400.0, "mars": 3396190.0}
     "path, box, body, augment",
     [
         (LOLA, (170.0, -1.0, 170.001, -0.999), "moon", "rocky-mare"),
-        (GLD100, (20.0, 10.0, 20.001, 10.001), "moon", "smooth-mare"),
-        (ULCN, (-30.0, 5.0, -29.999, 5.001), "moon", "cratered-highland"),
         (MOLA, (100.0, 0.0, 100.0005, 0.0005), "mars", "mars-rocky"),
         (LOLA, (-0.0005, 0.0, 0.0005, 0.001), "moon", "rocky-mare"),  # across the 0/360 seam
         (ULCN, (179.9995, 0.0, 180.0005, 0.001), "moon", "rocky-mare"),  # across 180 E
     ],
-    ids=["lola", "gld100", "ulcn", "mola", "lola-seam", "ulcn-seam"],
+    ids=["lola", "mola", "lola-seam", "ulcn-seam"],  # GLD100 and ULCN inside: test_cli_journeys
 )
 def test_a_sub_post_box_at_lander_scale_is_the_box(tmp_path, path, box, body, augment):
     """Issue 21: a 30 m box on 12-1065 km posts, resampled to 0.1 m, is 30 m of tiles (0.1.1

@@ -262,9 +262,13 @@ def _marked(mark: str) -> list[psutil.Process]:
 def test_a_signal_at_any_moment_of_pool_start_up_stops_the_run(eval_suite: Path, tmp_path: Path) -> None:
     """Issue 21: SIGINT and SIGTERM at 50 moments spread over a run's start-up (the pool
     starting its workers among them), beside a CPU hog, half the runs started with SIGINT
-    ignored as a script's background job is (0.1.1 then ignored Ctrl-C and ran on): each
-    exits 130 / 143 (or dies of the signal itself, before Python has started) within 10 s,
-    and leaves no worker behind."""
+    ignored as a script's background job is (0.1.1 then ignored Ctrl-C and ran on), each
+    through the installed console script: each exits 130 / 143 (or dies of the signal
+    itself, before hdabench's handlers are installed) within 10 s, and leaves no worker
+    behind."""
+    script = str(Path(sys.executable).parent / "hdabench")  # the console script, as users start it
+    if not Path(script).is_file():
+        pytest.fail(f"the hdabench console script is not installed beside {sys.executable} (bash setup.sh)")
     hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
         t0 = time.perf_counter()
@@ -284,8 +288,8 @@ def test_a_signal_at_any_moment_of_pool_start_up_stops_the_run(eval_suite: Path,
                 sig = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
                 mark = f"{os.getpid()}-{k}"
                 ignore = (k // 2) % 2 == 1
-                cmd = [sys.executable, "-m", "hdabench", "eval", f"{METHODS}:sleeper", "--suite",
-                       str(eval_suite), "--out", str(tmp_path / f"r{k}"), "--quiet", "--workers", "2"]
+                cmd = [script, "eval", f"{METHODS}:sleeper", "--suite", str(eval_suite),
+                       "--out", str(tmp_path / f"r{k}"), "--quiet", "--workers", "2"]  # fmt: skip
                 p = subprocess.Popen(
                     cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
                     env={**os.environ, "HDABENCH_TEST_MARK": mark, "PYTHONFAULTHANDLER": "1"},
