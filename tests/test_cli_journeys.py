@@ -63,7 +63,8 @@ needs_realdata = pytest.mark.skipif(
 
 # ------------------------------------------------------------------ truth on a user's GeoTIFF
 @pytest.mark.parametrize(
-    "name", ["utm-north", "utm-south", "moon-polar-stereographic", "moon-eqc-0", "moon-eqc-60", "mars-eqc-0"]
+    "name",
+    ["utm-south", "moon-polar-stereographic", "mars-eqc-0"],  # all seven in-process: test_bodies
 )
 def test_truth_on_a_users_geotiff(tmp_path, name):
     dem = _plane(tmp_path, name)
@@ -89,8 +90,7 @@ def test_truth_refuses_a_body_mismatch_in_one_line(tmp_path):
 
 
 # ------------------------------------------------------------------ ingest
-SUBPOST = [
-    ("isis2pds/ldem_4_reduced.cub", "170 -1 170.0009 -0.9991", "rocky-mare"),
+SUBPOST = [  # LOLA's: the README's tour, which evaluates it too
     (
         "lrowacphomap/WAC_GLD100_V1.0_GLOBAL_with_LOLA_30M_POLE.16bit.reduced.cub",
         "20 10 20.0009 10.0009",
@@ -102,7 +102,7 @@ SUBPOST = [
 
 
 @needs_realdata
-@pytest.mark.parametrize("product, box, augment", SUBPOST, ids=["lola", "gld100", "ulcn", "mola"])
+@pytest.mark.parametrize("product, box, augment", SUBPOST, ids=["gld100", "ulcn", "mola"])
 def test_ingest_of_a_sub_post_box_of_a_coarse_real_dem(tmp_path, product, box, augment):
     """The thesis' recipe: a coarse DEM upsampled to lander scale, rocks added; 27-30 m of
     box at 0.1 m is 2 x 2 tiles of 128 px (0.1.1 refused it: millions of tiles)."""
@@ -131,14 +131,6 @@ def test_ingest_of_a_sub_post_box_of_a_coarse_real_dem(tmp_path, product, box, a
     assert all(e["terrain"] == f"real+{augment}" for e in meta["scenes"])
     r = _ok(hdabench("verify", "S", cwd=tmp_path))
     assert "4 scenes" in r.stdout and r.stdout.rstrip().endswith("OK")
-    if product.startswith("isis2pds"):  # and it scores like any suite
-        _ok(
-            hdabench(
-                "eval", "oracle", "--suite", "S", "--split", "all", "--out", "R", "--quiet", cwd=tmp_path
-            )
-        )
-        (summary,) = (tmp_path / "R").rglob("summary.json")
-        assert json.loads(summary.read_text())["false_safe_rate"] == 0.0
 
 
 def _rgba(tmp_path: Path, dem: Path) -> Path:
