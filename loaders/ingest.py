@@ -44,16 +44,15 @@ from hdabench.loaders.ingest_tiles import (
     run_tiles,
     suite_entry,
 )
+from hdabench.loaders.ortho import Ortho, open_ortho
 from hdabench.loaders.product import ProductInfo
 from hdabench.loaders.sequence import Sequence, read_sequence
 from hdabench.loaders.tiling import (
     DISTORTION_TOL,
     Grid,
-    Ortho,
     Region,
     TileSpec,
     grid_tiles,
-    open_ortho,
     true_spacing,
     warp_tiles,
 )

@@ -27,9 +27,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import rasterio
 from hdabench.loaders.dem import open_dem
+from hdabench.loaders.ortho import Ortho, open_ortho, ortho_tile
 from hdabench.loaders.product import lat_lon
 from hdabench.loaders.sequence import frames_seeing
-from hdabench.loaders.tiling import Ortho, TileSpec, open_ortho, ortho_tile, read_tile
+from hdabench.loaders.tiling import TileSpec, read_tile
 from numpy.typing import NDArray
 
 from hdabench import __version__, interrupts
