@@ -353,7 +353,8 @@ def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, galle
     body = ["<h1>hdabench leaderboard</h1>"]
     groups: dict[GroupKey, list[dict[str, Any]]] = _groups(rows)
     toc = "".join(
-        f"<li><a href='#group-{i}'>{html.escape(key.title(group_sha256(g)))}</a> ({len(g)} runs)</li>"
+        f"<li><a href='#group-{i}'>{html.escape(key.title(group_sha256(g)))}</a> "
+        f"({len(g)} run{'s' if len(g) != 1 else ''})</li>"
         for i, (key, g) in enumerate(groups.items())
     )
     body.append(f"<nav class='toc'><p>Groups (primary track first):</p><ol>{toc}</ol></nav>")
