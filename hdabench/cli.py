@@ -787,6 +787,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, old_term)
         if old_int is not None:
             signal.signal(signal.SIGINT, old_int)
+        interrupts.reset()  # a caller that goes on (a notebook) is not interrupted again later
 
 
 def entry_point() -> None:

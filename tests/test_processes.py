@@ -320,3 +320,25 @@ def test_a_signal_at_any_moment_of_pool_start_up_stops_the_run(eval_suite: Path,
     finally:
         hog.kill()
         hog.wait()
+
+
+def test_a_signal_swallowed_where_it_landed_is_raised_again() -> None:
+    """hdabench.interrupts: the handler records the signal before it raises, so a loop's
+    check() raises it where its first raise was lost (a ctypes callback, an extension's
+    module init); main() forgets it when it returns."""
+    from hdabench import interrupts
+
+    interrupts.reset()
+    with contextlib.suppress(interrupts.Terminated):  # swallowed, as llvmlite's ctypes callback does
+        interrupts.on_signal(signal.SIGTERM, None)
+    with pytest.raises(interrupts.Terminated):
+        interrupts.check()
+    interrupts.reset()
+    interrupts.check()  # nothing pending: no exception
+    with contextlib.suppress(KeyboardInterrupt):
+        interrupts.on_signal(signal.SIGINT, None)
+    assert interrupts.pending() == signal.SIGINT
+    from hdabench.cli import main
+
+    assert main(["list", "landers"]) == 0  # a new command starts clean and ends clean
+    assert interrupts.pending() is None
