@@ -27,6 +27,7 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import metadata
 from multiprocessing import get_context
 from pathlib import Path
@@ -67,13 +68,18 @@ class SuiteRef:
     def scene_ids(self, split: str) -> list[str]:
         return [s["id"] for s in self.meta["scenes"] if split == "all" or s["split"] == split]
 
+    @cached_property
+    def _entries(self) -> dict[str, dict[str, Any]]:
+        """suite.json's scene entries by id (one pass, not one per scene: up to 10^4 scenes)."""
+        return {str(s["id"]): s for s in self.meta["scenes"]}
+
     def split_of(self, scene_id: str) -> str:
-        return next(s["split"] for s in self.meta["scenes"] if s["id"] == scene_id)
+        return str(self._entries[scene_id]["split"])
 
     def scene_dir(self, scene_id: str) -> Path:
         """The folder of a scene of this suite, its scene.json checked against the sha256
         suite.json records for it (an edited scene is refused by name)."""
-        want = next((s.get("scene_sha256") for s in self.meta["scenes"] if s["id"] == scene_id), None)
+        want = (self._entries.get(scene_id) or {}).get("scene_sha256")
         d = self.folder / "scenes" / scene_id
         check_scene_json(d, want)
         return d
