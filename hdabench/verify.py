@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hdabench.errors import IntegrityError
+from hdabench.scene_io import sha256_file
 
 
 def suite_digest(meta: dict[str, Any]) -> str:
@@ -88,8 +89,6 @@ def verify_suite(folder: Path, meta: dict[str, Any]) -> VerifyReport:
     """Check everything of the suite in ``folder`` (its suite.json read as ``meta``): the
     suite's sha256, every scene's scene.json, every file a scene.json lists; and name the
     scene folders the suite does not hold. Collects every difference instead of stopping."""
-    from hdabench.scene_io import sha256_file
-
     rep = VerifyReport(str(meta.get("name")), folder)
     try:
         check_suite_meta(folder, meta)
