@@ -27,13 +27,13 @@ from typing import Any
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
-from hdabench.errors import InputError
-from hdabench.landers import get_lander
-from hdabench.method import Detection
-from hdabench.scene import SceneInput
-from hdabench.sites import best_score_sites
+from hdabench.methods.contract import Detection
+from hdabench.methods.sites import best_score_sites
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import SceneInput
 from hdabench.truth import compute_truth
 from hdabench.truth.dispersion import p_safe_map
+from hdabench.util.errors import InputError
 
 
 def smooth(dem: np.ndarray, sigma_px: float, noise_sigma_m: float) -> tuple[np.ndarray, float]:

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from hdabench.landers import get_lander
-from hdabench.method import Detection
-from hdabench.scene import Scene
-from hdabench.sites import best_score_sites
+from hdabench.methods.contract import Detection
+from hdabench.methods.sites import best_score_sites
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import Scene
 from hdabench.truth.dispersion import p_safe_map
 
 

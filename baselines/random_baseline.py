@@ -6,8 +6,8 @@ import hashlib
 
 import numpy as np
 
-from hdabench.method import Detection, Site
-from hdabench.scene import SceneInput
+from hdabench.methods.contract import Detection, Site
+from hdabench.model.scene import SceneInput
 
 
 class RandomBaseline:

@@ -13,10 +13,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from hdabench.landers import get_lander
-from hdabench.method import Detection
-from hdabench.scene import SceneInput
-from hdabench.sites import region_centre_sites
+from hdabench.methods.contract import Detection
+from hdabench.methods.sites import region_centre_sites
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import SceneInput
 from hdabench.truth.footprint import disk_mask
 
 
@@ -27,7 +27,7 @@ class ShadowBaseline:
 
     def __init__(self, dark_fraction: float = 0.35) -> None:
         if not 0.0 < dark_fraction < 1.0:
-            from hdabench.errors import InputError
+            from hdabench.util.errors import InputError
 
             raise InputError(f"dark_fraction must be in (0, 1), got {dark_fraction}")
         self.dark_fraction = float(dark_fraction)

@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from hdabench.suites import build_suite, cpu_workers
+from hdabench.datasets.suites import build_suite, cpu_workers
 
 GOAL_S = 180.0
 

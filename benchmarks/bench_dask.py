@@ -22,9 +22,9 @@ import time
 from pathlib import Path
 
 from distributed import LocalCluster
-from hdabench.loaders.ingest import ingest
 
-from hdabench.evaluate import evaluate
+from hdabench.harness.evaluate import evaluate
+from hdabench.loaders.ingest import ingest
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_ingest import _write_dem  # the same fractal DEM as the ingest benchmark

@@ -16,12 +16,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from hdabench.evaluate import evaluate
+from hdabench.harness.evaluate import evaluate
 
 SLEEPER = """
 import time
 import numpy as np
-from hdabench.method import Detection
+from hdabench.methods.contract import Detection
 
 SLEEP_S = {sleep!r}
 

@@ -23,7 +23,7 @@ import numpy as np
 import rasterio
 from rasterio.windows import Window
 
-from hdabench.crs import local_metric_crs
+from hdabench.model.crs import local_metric_crs
 
 BASELINE = "import hdabench.loaders.ingest, hdabench.truth, hdabench.render.shadows"
 

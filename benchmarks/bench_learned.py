@@ -19,11 +19,10 @@ import time
 from pathlib import Path
 
 from hdabench.baselines.learned import Learned
-
-from hdabench.evaluate import open_suite
-from hdabench.registry import load_method
-from hdabench.scene_io import read_scene_input
-from hdabench.tiles import TileDataset, write_tiles
+from hdabench.datasets.tiles import TileDataset, write_tiles
+from hdabench.harness.evaluate import open_suite
+from hdabench.io.scene_io import read_scene_input
+from hdabench.methods.registry import load_method
 
 GOAL_FIT_S = 600.0
 

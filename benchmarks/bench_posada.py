@@ -18,13 +18,13 @@ import time
 
 import cv2
 import numpy as np
+
 from hdabench.baselines.posada import Posada, PosadaConfig, stages
 from hdabench.baselines.posada.method import run_pipeline
-
+from hdabench.model.scene import SceneInput, Sun
 from hdabench.render.photometry import reflectance
 from hdabench.render.sensor import Sensor, expose
 from hdabench.render.shadows import cast_shadows
-from hdabench.scene import SceneInput, Sun
 from hdabench.synth.craters import CraterPopulation
 from hdabench.synth.terrain import TerrainClass, generate_terrain
 

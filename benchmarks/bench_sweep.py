@@ -23,12 +23,12 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--over", default="sun_elevation=5,10,15,20")
     a = ap.parse_args()
-    from hdabench.evaluate import open_suite
+    from hdabench.harness.evaluate import open_suite
 
     suite = str(open_suite(a.suite).folder)  # resolved before the data dir moves
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["HDABENCH_DATA"] = f"{tmp}/data"
-        from hdabench.sweep import sweep
+        from hdabench.harness.sweep import sweep
 
         t0 = time.perf_counter()
         res = sweep("posada", suite, "test", a.over, f"{tmp}/r", workers=a.workers, log=lambda m: None)

@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from hdabench.tiles import write_tiles
+from hdabench.datasets.tiles import write_tiles
 
 GOAL_S = 60.0
 

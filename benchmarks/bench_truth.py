@@ -1,7 +1,7 @@
 """Benchmark of footprint truth: fast kernels vs the brute-force reference.
 
 Prints, for the ``nova-c`` profile at 0.1 m/px on a 1024x1024 rough DEM
-(:func:`hdabench.demo.example_dem`): wall time of ``plane`` and ``pads`` against the
+(:func:`hdabench.datasets.demo.example_dem`): wall time of ``plane`` and ``pads`` against the
 issue's goals, the brute-force reference's time per centre on a crop, the speed
 ratio measured in the same run, and whether the outputs agree on that crop.
 
@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hdabench.demo import example_dem
-from hdabench.landers import get_lander
+from hdabench.datasets.demo import example_dem
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
 from hdabench.truth.reference import reference_truth
 
@@ -77,7 +77,7 @@ def bench_big(n: int) -> None:
     import rasterio
     from affine import Affine
 
-    from hdabench.crs import local_metric_crs
+    from hdabench.model.crs import local_metric_crs
 
     with tempfile.TemporaryDirectory() as d:
         dem = Path(d) / "big.tif"

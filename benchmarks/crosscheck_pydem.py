@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from hdabench.landers import get_lander
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
 from hdabench.truth.footprint import disk_mask
 

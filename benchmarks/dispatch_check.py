@@ -30,8 +30,8 @@ from pathlib import Path
 BUILD = """
 import sys
 {pre}
-from hdabench.suites import build_suite
-from hdabench.suites import MOON_CLASSES
+from hdabench.datasets.suites import build_suite
+from hdabench.datasets.suites import MOON_CLASSES
 build_suite(sys.argv[1], sys.argv[2], workers=1, log=lambda m: None{override})
 """
 

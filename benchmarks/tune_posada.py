@@ -16,7 +16,7 @@ import itertools
 import tempfile
 from pathlib import Path
 
-from hdabench.evaluate import evaluate
+from hdabench.harness.evaluate import evaluate
 
 GRID = {
     "quadtree_range": (0.4, 0.55, 0.7),

@@ -17,12 +17,12 @@ import time
 from dataclasses import replace
 
 import numpy as np
+
 from hdabench.baselines.posada import PosadaConfig, dense, sfm, terrain3d
 from hdabench.baselines.posada.method import PRIOR_SIGMA_M
+from hdabench.harness.evaluate import open_suite
+from hdabench.io.scene_io import read_scene, read_scene_input
 from hdabench.metrics import recon_v1
-
-from hdabench.evaluate import open_suite
-from hdabench.scene_io import read_scene, read_scene_input
 
 GRID = {
     "dense_min_zncc": (0.3, 0.5),

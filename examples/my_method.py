@@ -6,9 +6,9 @@ Run it with:  hdabench eval examples/my_method.py
 import numpy as np
 from scipy.ndimage import uniform_filter
 
-from hdabench.method import Detection
-from hdabench.scene import SceneInput
-from hdabench.sites import region_centre_sites
+from hdabench.methods.contract import Detection
+from hdabench.methods.sites import region_centre_sites
+from hdabench.model.scene import SceneInput
 
 
 def method(scene: SceneInput) -> Detection:

@@ -28,7 +28,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hdabench.leaderboard.render import (
+
+from hdabench.datasets.verify import check_scene_json, check_suite_meta
+from hdabench.leaderboard.tables import (
     INFO_HEAD,
     GroupKey,
     _groups,
@@ -41,9 +43,7 @@ from hdabench.leaderboard.render import (
     group_sha256,
     is_partial,
 )
-
-from hdabench.errors import IntegrityError
-from hdabench.verify import check_scene_json, check_suite_meta
+from hdabench.util.errors import IntegrityError
 
 FEW_SCENES = 20
 N_BOOT = 2000
@@ -293,7 +293,7 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hdabench.scene_io import read_scene
+    from hdabench.io.scene_io import read_scene
 
     done = [r for r in g if not is_partial(r)]
     pick = [r for r in done if r.get("method") == method] or [r for r in done if r.get("method") != "oracle"]

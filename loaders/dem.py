@@ -3,7 +3,7 @@
 Every command that reads heights from a product (``truth``, ``ingest``, ``show`` of an
 image raster) opens it here: :func:`hdabench.loaders.product.open_product` applies the
 label parsers and the mission quirk table (physical heights, extra no-data, corrected
-CRS, raw layouts), :func:`hdabench.loaders.tiling.product_grid` gives its grid and post
+CRS, raw layouts), :func:`hdabench.loaders.grid.product_grid` gives its grid and post
 spacing, and :func:`grid_scale_error` is the one check of whether that nominal spacing is
 the true ground spacing (projection scale error over the region used, pixel anisotropy,
 rotation). :func:`read_window` reads any window with a halo, NaN off the grid, so truth
@@ -18,9 +18,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hdabench.loaders.product import ProductInfo, open_product, read_physical
-from hdabench.loaders.quirks import Physical
-from hdabench.loaders.tiling import (
+from numpy.typing import NDArray
+from rasterio.windows import Window
+
+from hdabench.loaders.grid import (
     DISTORTION_TOL,
     Grid,
     Region,
@@ -30,10 +31,9 @@ from hdabench.loaders.tiling import (
     product_grid,
     scale_distortion,
 )
-from numpy.typing import NDArray
-from rasterio.windows import Window
-
-from hdabench.errors import InputError
+from hdabench.loaders.product import ProductInfo, open_product, read_physical
+from hdabench.loaders.quirks import Physical
+from hdabench.util.errors import InputError
 
 
 @dataclass
@@ -71,7 +71,7 @@ class DemSource:
 
 def grid_scale_error(src: Any, grid: Grid, region: Region | None = None) -> float:
     """Largest relative error of the product's nominal post spacing as a ground distance
-    over ``region``: projection scale error (:func:`~hdabench.loaders.tiling.scale_distortion`),
+    over ``region``: projection scale error (:func:`~hdabench.loaders.grid.scale_distortion`),
     or inf for non-square pixels, a rotated grid or a geographic CRS."""
     t = grid.transform
     if not math.isclose(abs(t.a), abs(t.e), rel_tol=1e-6) and t.b == 0 and t.d == 0:

@@ -30,8 +30,8 @@ from pathlib import Path
 from urllib.parse import urlparse
 
 import hdabench
-from hdabench.errors import InputError, did_you_mean
-from hdabench.tomlfile import read_toml
+from hdabench.util.errors import InputError, did_you_mean
+from hdabench.util.tomlfile import read_toml
 
 CHUNK = 1 << 20
 

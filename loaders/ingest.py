@@ -32,8 +32,23 @@ from typing import Any
 
 import numpy as np
 import rasterio
+
+from hdabench import __version__
+from hdabench.datasets.suites import TERRAIN_CLASSES
+from hdabench.exec.procs import FolderLock, resolve_workers
+from hdabench.io.manifest import FORMAT, SuiteManifest
+from hdabench.io.scene_io import sha256_file
 from hdabench.loaders.dem import open_dem
-from hdabench.loaders.ingest_tiles import (
+from hdabench.loaders.grid import (
+    DISTORTION_TOL,
+    Grid,
+    Region,
+    TileSpec,
+    grid_tiles,
+    true_spacing,
+    warp_tiles,
+)
+from hdabench.loaders.ingest_scenes import (
     CACHE_MB,
     GENERATOR,
     Opened,
@@ -47,26 +62,11 @@ from hdabench.loaders.ingest_tiles import (
 from hdabench.loaders.ortho import Ortho, open_ortho
 from hdabench.loaders.product import ProductInfo
 from hdabench.loaders.sequence import Sequence, read_sequence
-from hdabench.loaders.tiling import (
-    DISTORTION_TOL,
-    Grid,
-    Region,
-    TileSpec,
-    grid_tiles,
-    true_spacing,
-    warp_tiles,
-)
-
-from hdabench import __version__
-from hdabench.atomic import write_text_atomic
-from hdabench.errors import InputError, did_you_mean
-from hdabench.landers import LanderProfile, get_lander
-from hdabench.procs import FolderLock, resolve_workers
+from hdabench.model.landers import LanderProfile, get_lander
 from hdabench.render.nadir import RENDERER_VERSION
-from hdabench.scene_io import sha256_file
-from hdabench.suites import TERRAIN_CLASSES
 from hdabench.synth.terrain import TerrainClass
 from hdabench.truth.compute import footprint_grid
+from hdabench.util.errors import InputError, did_you_mean
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
@@ -167,7 +167,7 @@ def ingest(
     the scenes are the same either way (:mod:`.ingest_tiles`). ``body`` (moon, mars or
     earth) is the body the products are on; by default their CRS's ellipsoid (or IAU code)
     or label says, and a product that says another body is refused. ``image_band`` picks
-    the band(s) of a multi-band ``image`` (:func:`~hdabench.loaders.tiling.image_bands`)."""
+    the band(s) of a multi-band ``image`` (:func:`~hdabench.loaders.grid.image_bands`)."""
     if (frames_dir is None) != (poses_dir is None):
         raise InputError("--frames and --poses go together: the frames and the COLMAP model of their poses")
     if frames_dir is not None and len(products) != 1:
@@ -296,15 +296,11 @@ def _write_suite(
     of = {i: s for s, members in split_ids.items() for i in members}
     for e in entries:
         e["split"] = of[str(e["id"])]
-    text = "".join(str(e["scene_sha256"]) for e in entries)
-    if naming.splits is not None:  # the split membership is part of what the suite is
-        text += json.dumps(split_ids, sort_keys=True)
-    digest = hashlib.sha256(text.encode()).hexdigest()
     if opts.terrain is not None and features == 0:
         log(f"warning: --augment {opts.terrain.name} added no crater or rock to any scene "
             "(the DEM's posts are already finer than its features)")  # fmt: skip
-    meta = {
-        "format": "hdabench-suite-1",
+    head = {
+        "format": FORMAT,
         "name": naming.name or f"ingest-{Path(products[0]).stem.lower()}",
         "generator": GENERATOR,
         "generator_version": __version__,
@@ -313,17 +309,17 @@ def _write_suite(
         "truth_definition": opts.definition,
         "target_gsd_m": opts.target_gsd_m,
         "augment": opts.terrain.name if opts.terrain is not None else None,
-        "complete": True,
-        "scenes": entries,
-        "splits": split_ids,
-        "split_fractions": list(naming.splits) if naming.splits is not None else None,
-        "split_seed": naming.split_seed if naming.splits is not None else None,
-        "sha256": digest,
+    }
+    tail = {
         "skipped_nodata_tiles": skipped,
         **({"frames": len(opts.sequence.frames), "frame_px": list(opts.sequence.frames[0].image.shape)}
            if opts.sequence is not None else {}),
     }  # fmt: skip
-    write_text_atomic(folder / "suite.json", json.dumps(meta, indent=1))
+    fractions = list(naming.splits) if naming.splits is not None else None
+    SuiteManifest(
+        head, entries, split_ids, tail, by_fractions=True, split_fractions=fractions,
+        split_seed=naming.split_seed if naming.splits is not None else None,
+    ).write(folder)  # fmt: skip
     stale = sorted({p.name for p in scenes_dir.iterdir() if p.is_dir()} - set(ids))
     log(
         f"{folder}: {len(entries)} scenes ({resumed} already done), {skipped} tiles skipped "

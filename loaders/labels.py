@@ -23,7 +23,7 @@ from typing import Any
 import pvl
 import pvl.decoder
 
-from hdabench.errors import InputError
+from hdabench.util.errors import InputError
 
 PDS4_NS = "http://pds.nasa.gov/pds4/pds/v1"
 

@@ -11,14 +11,14 @@ from typing import Any
 
 import numpy as np
 from affine import Affine
-from hdabench.loaders.product import ProductInfo, open_product, read_physical
 from numpy.typing import NDArray
 from rasterio.crs import CRS
 from rasterio.enums import ColorInterp
 from rasterio.warp import Resampling, reproject, transform_bounds
 from rasterio.windows import Window, from_bounds
 
-from hdabench.errors import InputError
+from hdabench.loaders.product import ProductInfo, open_product, read_physical
+from hdabench.util.errors import InputError
 
 LUMINANCE_709 = (0.2126, 0.7152, 0.0722)  # Rec. ITU-R BT.709 weights of R, G, B
 

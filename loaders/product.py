@@ -19,16 +19,16 @@ from typing import Any
 
 import numpy as np
 import rasterio
-from hdabench.loaders import labels
-from hdabench.loaders.quirks import Physical, RasterFacts, RawLayout, apply_quirks, raw_vrt
 from numpy.typing import NDArray
 from rasterio.crs import CRS
 from rasterio.errors import CRSError, NotGeoreferencedWarning, RasterioIOError
 from rasterio.warp import transform
 from rasterio.windows import Window
 
-from hdabench.crs import BODIES, body_of_crs, describe_crs, geographic_crs
-from hdabench.errors import InputError
+from hdabench.loaders import labels
+from hdabench.loaders.quirks import Physical, RasterFacts, RawLayout, apply_quirks, raw_vrt
+from hdabench.model.crs import BODIES, body_of_crs, describe_crs, geographic_crs
+from hdabench.util.errors import InputError
 
 MAX_PIXELS = 4_000_000_000  # refuse absurd label sizes before any allocation
 MAX_RELIEF_M = 50_000.0  # |height| above any body's reference: far beyond real relief

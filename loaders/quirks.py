@@ -17,8 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from hdabench.loaders.labels import pds3_image_location
-
-from hdabench.crs import BODIES
+from hdabench.model.crs import BODIES
 
 
 @dataclass(frozen=True)

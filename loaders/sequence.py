@@ -20,9 +20,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench.colmap_text import read_cameras, read_images
-from hdabench.errors import InputError
-from hdabench.scene import DescentFrame
+from hdabench.io.colmap_text import read_cameras, read_images
+from hdabench.model.scene import DescentFrame
+from hdabench.util.errors import InputError
 
 
 @dataclass(frozen=True)

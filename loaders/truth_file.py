@@ -4,7 +4,7 @@ windowed writes.
 The DEM is opened through :mod:`hdabench.loaders.dem`, the same path ``ingest`` uses
 (label parsers, mission quirk table, physical heights, one ground-spacing check), and is
 never read whole: it is cut into tiles of ``tile`` x ``tile`` landing centres
-(:func:`hdabench.loaders.tiling.tile_windows`), each read with a halo of the footprint
+(:func:`hdabench.loaders.grid.tile_windows`), each read with a halo of the footprint
 radius (no-data beyond the raster edge), its truth computed in memory and written into a
 tiled GeoTIFF on the same grid and CRS. With ``bbox`` only that region is processed and the
 output covers it. The output is written to a temporary file and renamed into place, so a
@@ -20,6 +20,10 @@ from pathlib import Path
 import numpy as np
 import rasterio
 from affine import Affine
+from rasterio.crs import CRS
+from rasterio.errors import RasterioIOError
+from rasterio.windows import Window
+
 from hdabench.loaders.dem import (
     DemSource,
     check_true_scale,
@@ -28,21 +32,17 @@ from hdabench.loaders.dem import (
     read_window,
     region_window,
 )
-from hdabench.loaders.tiling import tile_windows
-from rasterio.crs import CRS
-from rasterio.errors import RasterioIOError
-from rasterio.windows import Window
-
-from hdabench.atomic import atomic_path
-from hdabench.errors import InputError
-from hdabench.landers import LanderProfile
-from hdabench.memory import release_freed_memory
+from hdabench.loaders.grid import tile_windows
+from hdabench.model.landers import LanderProfile
 from hdabench.truth.compute import (
     DEFAULT_STEP_DEG,
     DEFINITION_VERSIONS,
     footprint_grid,
     truth_padded,
 )
+from hdabench.util.atomic import atomic_path
+from hdabench.util.errors import InputError
+from hdabench.util.memory import release_freed_memory
 
 BANDS = ("slope_deg", "roughness_m", "safe", "valid")
 

@@ -35,9 +35,9 @@ import numpy as np
 from scipy.ndimage import distance_transform_edt
 from scipy.stats import rankdata
 
-from hdabench.landers import LanderProfile
-from hdabench.method import Detection
-from hdabench.scene import TruthLayers
+from hdabench.methods.contract import Detection
+from hdabench.model.landers import LanderProfile
+from hdabench.model.scene import TruthLayers
 from hdabench.truth.dispersion import p_safe_at
 
 VERSION = "hda-v1"

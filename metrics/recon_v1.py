@@ -25,10 +25,10 @@ import json
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from hdabench.metrics.hda_v1 import MetricDef
 from numpy.typing import NDArray
 
-from hdabench.scene import TruthLayers
+from hdabench.metrics.hda_v1 import MetricDef
+from hdabench.model.scene import TruthLayers
 
 VERSION = "recon-v1"
 

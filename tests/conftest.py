@@ -9,8 +9,8 @@ import pytest
 import rasterio
 from affine import Affine
 
-from hdabench.crs import local_metric_crs
-from hdabench.landers import LanderProfile, get_lander
+from hdabench.model.crs import local_metric_crs
+from hdabench.model.landers import LanderProfile, get_lander
 
 REALDATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "realdata"
 
@@ -53,7 +53,7 @@ MINI = {"size": 384, "replicates": 2, "sun_elevations_deg": (10.0, 20.0)}
 
 
 def mini_override():  # type: ignore[no-untyped-def]
-    from hdabench.suites import MOON_CLASSES
+    from hdabench.datasets.suites import MOON_CLASSES
 
     return {**MINI, "classes": MOON_CLASSES[1:3]}
 
@@ -61,7 +61,7 @@ def mini_override():  # type: ignore[no-untyped-def]
 @pytest.fixture(scope="session")
 def mini_build(tmp_path_factory):
     """(folder, build log) of the shared small suite."""
-    from hdabench.suites import build_suite
+    from hdabench.datasets.suites import build_suite
 
     out = tmp_path_factory.mktemp("suite") / "synth-moon-v1"
     logs: list[str] = []

@@ -8,12 +8,12 @@ import math
 import pytest
 from affine import Affine
 from conftest import REALDATA
-from hdabench.loaders.dem import open_dem
 from rasterio.crs import CRS
 
 from hdabench.cli import main
-from hdabench.errors import InputError
-from hdabench.scene_io import read_scene
+from hdabench.io.scene_io import read_scene
+from hdabench.loaders.dem import open_dem
+from hdabench.util.errors import InputError
 
 LOLA = REALDATA / "isis3" / "isis2pds" / "ldem_4_reduced.cub"  # 0-360 E, 480 columns
 GLD100 = REALDATA / "isis3" / "lrowacphomap" / "WAC_GLD100_V1.0_GLOBAL_with_LOLA_30M_POLE.16bit.reduced.cub"
@@ -94,10 +94,10 @@ def test_a_sub_post_box_at_lander_scale_is_the_box(tmp_path, path, box, body, au
     """Issue 21: a 30 m box on 12-1065 km posts, resampled to 0.1 m, is 30 m of tiles (0.1.1
     widened it to whole source posts: millions of tiles); the scenes' ground extent is the
     box's, within one tile."""
-    from hdabench.loaders.ingest import ingest
     from rasterio.warp import transform
 
-    from hdabench.crs import geographic_crs
+    from hdabench.loaders.ingest import ingest
+    from hdabench.model.crs import geographic_crs
 
     gsd, tile = 0.1, 64
     rep = ingest([path], tmp_path / "S", tile=tile, target_gsd_m=gsd, bbox=box, augment=augment,

@@ -1,6 +1,6 @@
 """The same suite is the same bits on every CPU (issue 21).
 
-* :mod:`hdabench.fixedmath` gives numpy's baseline bits (its loops with every CPU dispatch
+* :mod:`hdabench.util.fixedmath` gives numpy's baseline bits (its loops with every CPU dispatch
   switched off) whatever this CPU dispatches to;
 * the generator, renderer and truth call no numpy transcendental function and no BLAS
   product on arrays (those dispatch on the CPU: AVX-512 kernels and SVML, OpenBLAS core
@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hdabench import fixedmath as fm
-from hdabench.scene_io import read_scene
+from hdabench.io.scene_io import read_scene
+from hdabench.util import fixedmath as fm
 
 ROOT = Path(__file__).resolve().parents[1]
 FUNCS = ("exp", "log10", "power", "sin", "cos", "arctan", "arccos")
@@ -82,7 +82,7 @@ DISPATCHED = re.compile(
 
 
 def test_the_generator_calls_nothing_that_dispatches_on_the_cpu():
-    """Scalars go through ``math``, arrays through :mod:`hdabench.fixedmath`; a new
+    """Scalars go through ``math``, arrays through :mod:`hdabench.util.fixedmath`; a new
     ``np.sin(array)`` in the generator would make its bits CPU-dependent again. (Products of
     3-vectors over images go through ``dot3`` / ``rows_times``, not BLAS; the few 3 x 3
     matrix products left, poses and the pad layout, are checked by dispatch_check with

@@ -12,14 +12,14 @@ import pytest
 import rasterio
 from affine import Affine
 from conftest import write_dem
-from hdabench.loaders.ingest import ingest
-from hdabench.loaders.truth_file import truth_file
 from rasterio.crs import CRS
 
-from hdabench.crs import body_of_crs
-from hdabench.errors import InputError
-from hdabench.landers import get_lander
-from hdabench.scene_io import read_scene
+from hdabench.io.scene_io import read_scene
+from hdabench.loaders.ingest import ingest
+from hdabench.loaders.truth_file import truth_file
+from hdabench.model.crs import body_of_crs
+from hdabench.model.landers import get_lander
+from hdabench.util.errors import InputError
 
 MOON_R, MARS_R = 1737400.0, 3396190.0
 A, B = 0.10, -0.05  # dz/dx and dz/dy of the plane, in map metres (x east, y north)

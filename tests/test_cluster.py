@@ -18,7 +18,7 @@ from typing import Any
 import pandas as pd
 import pytest
 
-from hdabench.evaluate import evaluate
+from hdabench.harness.evaluate import evaluate
 
 distributed = pytest.importorskip(
     "distributed", reason="dask.distributed is a test extra (pip install -e .[test])"
@@ -113,7 +113,7 @@ def test_a_worker_killed_mid_run_costs_a_retry_not_a_row(
 
 
 def test_a_suite_built_on_a_cluster_is_the_local_suite(tmp_path: Path) -> None:
-    from hdabench.suites import build_suite
+    from hdabench.datasets.suites import build_suite
 
     local = build_suite("synth-moon-tiny", tmp_path / "local", log=lambda m: None)
     with distributed.LocalCluster(
@@ -131,11 +131,11 @@ def test_an_ingest_and_sweep_variants_made_on_a_cluster_are_the_local_ones(
 ) -> None:
     import numpy as np
     from conftest import write_dem
-    from hdabench.loaders.ingest import ingest
 
-    from hdabench.demo import example_dem
-    from hdabench.evaluate import open_suite
-    from hdabench.sweep import build_variant
+    from hdabench.datasets.demo import example_dem
+    from hdabench.harness.evaluate import open_suite
+    from hdabench.harness.sweep import build_variant
+    from hdabench.loaders.ingest import ingest
 
     z = example_dem(128, 1.0, seed=5).astype(np.float32)
     z[:40, :40] = -9999.0
@@ -160,8 +160,8 @@ def test_an_ingest_and_sweep_variants_made_on_a_cluster_are_the_local_ones(
             base, "test", "sun_elevation", 7.0, 1, lambda m: None, scheduler=c.scheduler_address
         )
         # a job that kills its worker (each time: no retry allowed here) is one clear error
-        from hdabench.cluster import map_on_cluster
-        from hdabench.errors import HdabenchError
+        from hdabench.exec.cluster import map_on_cluster
+        from hdabench.util.errors import HdabenchError
 
         with pytest.raises(HdabenchError, match="lost every worker that ran job 1 of 1"):
             list(map_on_cluster(c.scheduler_address, os._exit, [(1,)], lambda m: None))

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hdabench.landers import get_lander
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from hdabench.errors import InputError
 from hdabench.truth.dispersion import p_safe_at, p_safe_map
+from hdabench.util.errors import InputError
 
 
 def _phi(x: float) -> float:

@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 
 from hdabench.cli import main
-from hdabench.errors import InputError
-from hdabench.evaluate import evaluate
-from hdabench.registry import load_method, registered
+from hdabench.harness.evaluate import evaluate
+from hdabench.methods.registry import load_method, registered
+from hdabench.util.errors import InputError
 
 METHODS = Path(__file__).parent / "methods" / "misbehaving.py"
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "my_method.py"
@@ -169,7 +169,7 @@ def test_only_the_registered_oracle_sees_truth(eval_suite, tmp_path):
 
 BROKEN = "def method(scene):\n    raise ValueError('not yet')\n"
 FIXED = (
-    "import numpy as np\nfrom hdabench.method import Detection\n\n"
+    "import numpy as np\nfrom hdabench.methods.contract import Detection\n\n"
     "def method(scene):\n    return Detection(np.ones(scene.shape, np.float32), ((5.0, 5.0, 1.0),))\n"
 )
 
@@ -192,7 +192,7 @@ def test_retry_failed_reruns_only_the_failures(eval_suite, tmp_path, monkeypatch
     flag.write_text("1")
     m = tmp_path / "flaky.py"
     m.write_text(
-        "import pathlib\nimport numpy as np\nfrom hdabench.method import Detection\n\n"
+        "import pathlib\nimport numpy as np\nfrom hdabench.methods.contract import Detection\n\n"
         f"FLAG = pathlib.Path({str(flag)!r})\n\n"
         "def method(scene):\n"
         "    if FLAG.exists() and scene.id.endswith('e10'):\n        raise RuntimeError('transient')\n"

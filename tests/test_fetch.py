@@ -9,10 +9,10 @@ from pathlib import Path
 from typing import ClassVar
 
 import pytest
-from hdabench.loaders.fetch import fetch, load_recipe
 
 from hdabench.cli import main
-from hdabench.errors import InputError
+from hdabench.loaders.fetch import fetch, load_recipe
+from hdabench.util.errors import InputError
 
 PAYLOAD = bytes(range(256)) * 4096  # 1 MiB
 

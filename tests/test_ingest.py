@@ -9,15 +9,15 @@ import pytest
 import rasterio
 from affine import Affine
 from conftest import REALDATA, write_dem
-from hdabench.loaders.ingest import ingest
 
 from hdabench.cli import main
-from hdabench.demo import example_dem
-from hdabench.errors import InputError
-from hdabench.evaluate import evaluate
-from hdabench.landers import get_lander
-from hdabench.scene_io import read_scene
+from hdabench.datasets.demo import example_dem
+from hdabench.harness.evaluate import evaluate
+from hdabench.io.scene_io import read_scene
+from hdabench.loaders.ingest import ingest
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
+from hdabench.util.errors import InputError
 
 
 def _dem(tmp_path, nodata_block=False):

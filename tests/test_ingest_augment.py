@@ -10,17 +10,17 @@ import numpy as np
 import pytest
 from affine import Affine
 from conftest import write_dem
-from hdabench.loaders.ingest import ingest, terrain_class
-from hdabench.loaders.product import inspect
 from pds_fixtures import hirise_dteec, hirise_rdr_jp2
 
 from hdabench.cli import main
-from hdabench.errors import InputError
-from hdabench.scene_io import read_scene
+from hdabench.io.scene_io import read_scene
+from hdabench.loaders.ingest import ingest, terrain_class
+from hdabench.loaders.product import inspect
 from hdabench.synth.augment import augment_dem, augment_ranges
 from hdabench.synth.craters import CraterPopulation
 from hdabench.synth.rocks import cumulative_number
 from hdabench.synth.terrain import TerrainClass
+from hdabench.util.errors import InputError
 
 SLOPE_DEG = 4.0
 
@@ -169,7 +169,7 @@ def test_distorted_projection_is_warped_to_true_scale(tmp_path):
     from rasterio.crs import CRS
     from rasterio.warp import transform
 
-    from hdabench.crs import local_metric_crs
+    from hdabench.model.crs import local_metric_crs
 
     crs = CRS.from_wkt(EQC_MOON)
     n, y0 = 160, 1737400.0 * math.radians(60.0)

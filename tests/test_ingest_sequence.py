@@ -9,17 +9,17 @@ import cv2
 import numpy as np
 import pytest
 from conftest import write_dem
-from hdabench.loaders.ingest import ingest
 
 from hdabench.cli import main
-from hdabench.colmap_text import write_model
-from hdabench.demo import example_dem
-from hdabench.errors import InputError
-from hdabench.evaluate import evaluate
+from hdabench.datasets.demo import example_dem
+from hdabench.harness.evaluate import evaluate
+from hdabench.io.colmap_text import write_model
+from hdabench.io.scene_io import read_scene, read_scene_input
+from hdabench.loaders.ingest import ingest
 from hdabench.render.camera import PinholeCamera
 from hdabench.render.perspective import HeightGrid, TerrainScene, render_radiance
 from hdabench.render.trajectory import GlideApproach, glide_poses
-from hdabench.scene_io import read_scene, read_scene_input
+from hdabench.util.errors import InputError
 
 GSD = 0.1
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from hdabench.errors import InputError
-from hdabench.landers import builtin_profiles, get_lander, load_profiles
+from hdabench.model.landers import builtin_profiles, get_lander, load_profiles
+from hdabench.util.errors import InputError
 
 
 def test_builtins_have_a_source_for_every_number():

@@ -7,10 +7,10 @@ import io
 import json
 
 import pytest
-from hdabench.leaderboard.render import collect, render
 
 from hdabench.cli import main
-from hdabench.errors import InputError
+from hdabench.leaderboard.tables import collect, render
+from hdabench.util.errors import InputError
 
 
 def _summary(path, method, p, fsr, suite="s1"):
@@ -110,9 +110,8 @@ def test_the_reproduce_command_runs_where_the_reader_is() -> None:
     is written so that ``--param`` reads it back as the same value through a shell."""
     import shlex
 
-    from hdabench.leaderboard.html import _command
-
     from hdabench.cli import _parse_params
+    from hdabench.leaderboard.html import _command
 
     params = {"branches": "2d+3d", "seed": 4, "label": "3", "note": "two words"}
     r = {
@@ -173,7 +172,7 @@ def test_layer_differences_name_the_layers_and_how_far(eval_suite, tmp_path):
     import numpy as np
     import rasterio
 
-    from hdabench.verify import layer_differences
+    from hdabench.datasets.verify import layer_differences
 
     other = tmp_path / "other"
     shutil.copytree(eval_suite, other)

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hdabench.leaderboard.html import bootstrap_ci
 
 from hdabench.cli import main
-from hdabench.evaluate import evaluate
+from hdabench.harness.evaluate import evaluate
+from hdabench.leaderboard.html import bootstrap_ci
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 

@@ -9,16 +9,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hdabench.baselines.learned.method import safety_from_probability
 
-from hdabench.errors import InputError
-from hdabench.evaluate import evaluate
+from hdabench.baselines.learned.method import safety_from_probability
+from hdabench.harness.evaluate import evaluate
+from hdabench.util.errors import InputError
 
 FAST = {"samples_per_tile": 400, "max_iter": 40}
 
 SPY = '''
 import numpy as np
-from hdabench.method import Detection
+from hdabench.methods.contract import Detection
 
 
 class Spy:

@@ -7,15 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hdabench.baselines.alhat import Alhat
 
-from hdabench.demo import example_dem
-from hdabench.errors import InputError
-from hdabench.evaluate import evaluate
-from hdabench.landers import get_lander
-from hdabench.lidar import get_lidar, lidar_profiles, simulate_dem
-from hdabench.scene import SceneInput, Sun
+from hdabench.baselines.alhat import Alhat
+from hdabench.datasets.demo import example_dem
+from hdabench.harness.evaluate import evaluate
+from hdabench.lidar.profile import get_lidar, lidar_profiles
+from hdabench.lidar.simulate import simulate_dem
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import SceneInput, Sun
 from hdabench.truth import compute_truth
+from hdabench.util.errors import InputError
 
 
 def test_profiles_have_sources() -> None:

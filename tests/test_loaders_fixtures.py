@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import rasterio
 from conftest import REALDATA
-from hdabench.loaders.product import inspect, open_product, read_physical
 from pds_fixtures import (
     hirise_dteec,
     hirise_edr_suffix,
@@ -22,7 +21,8 @@ from pds_fixtures import (
 )
 
 from hdabench.cli import main
-from hdabench.errors import InputError
+from hdabench.loaders.product import inspect, open_product, read_physical
+from hdabench.util.errors import InputError
 
 
 def _read(path):

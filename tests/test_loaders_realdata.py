@@ -7,10 +7,10 @@ import shutil
 
 import pytest
 from conftest import REALDATA
-from hdabench.loaders.product import inspect
 
 from hdabench.cli import main
-from hdabench.errors import InputError
+from hdabench.loaders.product import inspect
+from hdabench.util.errors import InputError
 
 needs_realdata = pytest.mark.skipif(
     not REALDATA.is_dir(), reason="../shared/realdata is not present in this clone"

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hdabench.metrics.hda_v1 import METRICS, MetricsConfig, aggregate, score_scene, worst_case
 
-from hdabench.landers import get_lander
-from hdabench.method import Detection, Site
-from hdabench.scene import TruthLayers
+from hdabench.methods.contract import Detection, Site
+from hdabench.metrics.hda_v1 import METRICS, MetricsConfig, aggregate, score_scene, worst_case
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import TruthLayers
 
 
 def truth(safe, valid=None):

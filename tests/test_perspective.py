@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hdabench.demo import example_dem
-from hdabench.errors import InputError
+from hdabench.datasets.demo import example_dem
 from hdabench.render.camera import PinholeCamera, check_rotation, frame_camera, get_camera, look_at, project
 from hdabench.render.perspective import HeightGrid, TerrainScene, render_radiance
 from hdabench.render.photometry import mcewen_l, reflectance
 from hdabench.render.shadows import cast_shadows
 from hdabench.render.trajectory import GlideApproach, glide_poses, navigation_estimate
+from hdabench.util.errors import InputError
 
 
 def test_rpi_profile_scaled_keeps_field_of_view() -> None:

@@ -7,11 +7,11 @@ import json
 import numpy as np
 import pytest
 from conftest import REALDATA
+
 from hdabench.baselines.posada import Posada, PosadaConfig, stages
 from hdabench.baselines.posada.method import run_pipeline
-
 from hdabench.cli import main
-from hdabench.errors import InputError
+from hdabench.util.errors import InputError
 
 
 def _frame(h=384, w=384, seed=0):
@@ -49,7 +49,7 @@ def test_superpixels_count_and_grid_interval():
 
 def test_slic_on_working_frame_matches_full_resolution():
     """Area-averaged SLICO keeps the full-resolution labels (pixel agreement after matching)."""
-    from hdabench.demo import example_dem
+    from hdabench.datasets.demo import example_dem
     from hdabench.render.photometry import reflectance
     from hdabench.render.shadows import cast_shadows
 

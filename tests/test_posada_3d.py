@@ -7,16 +7,16 @@ import math
 
 import numpy as np
 import pytest
-from hdabench.baselines.posada import Posada, PosadaConfig, sfm, terrain3d
-from hdabench.metrics import recon_v1
 from scipy.ndimage import gaussian_filter
 
-from hdabench.errors import InputError
-from hdabench.method import Detection, MethodOutputError, validate_detection
+from hdabench.baselines.posada import Posada, PosadaConfig, sfm, terrain3d
+from hdabench.methods.contract import Detection, MethodOutputError, validate_detection
+from hdabench.metrics import recon_v1
+from hdabench.model.scene import DescentFrame, TruthLayers
 from hdabench.render.camera import PinholeCamera
 from hdabench.render.perspective import HeightGrid, TerrainScene, render_radiance
 from hdabench.render.trajectory import GlideApproach, glide_poses
-from hdabench.scene import DescentFrame, TruthLayers
+from hdabench.util.errors import InputError
 
 
 def test_plane_fit_recovers_an_analytic_plane_and_its_roughness() -> None:

@@ -17,9 +17,9 @@ import pandas as pd
 import psutil
 import pytest
 
-from hdabench.errors import InputError
-from hdabench.evaluate import evaluate
-from hdabench.procs import FolderLock, resolve_workers
+from hdabench.exec.procs import FolderLock, resolve_workers
+from hdabench.harness.evaluate import evaluate
+from hdabench.util.errors import InputError
 
 METHODS = Path(__file__).parent / "methods" / "misbehaving.py"
 
@@ -184,7 +184,7 @@ def test_a_resumed_run_has_the_same_summary_bit_for_bit(eval_suite: Path, tmp_pa
 
 
 def test_a_killed_build_leaves_no_workers_and_a_build_is_locked(tmp_path: Path) -> None:
-    from hdabench.suites import build_suite
+    from hdabench.datasets.suites import build_suite
 
     out = tmp_path / "tiny"
     p = _hdabench("build", "synth-moon-tiny", "--out", str(out), "--workers", "2", "--quiet")
@@ -323,10 +323,10 @@ def test_a_signal_at_any_moment_of_pool_start_up_stops_the_run(eval_suite: Path,
 
 
 def test_a_signal_swallowed_where_it_landed_is_raised_again() -> None:
-    """hdabench.interrupts: the handler records the signal before it raises, so a loop's
+    """hdabench.util.interrupts: the handler records the signal before it raises, so a loop's
     check() raises it where its first raise was lost (a ctypes callback, an extension's
     module init); main() forgets it when it returns."""
-    from hdabench import interrupts
+    from hdabench.util import interrupts
 
     interrupts.reset()
     with contextlib.suppress(interrupts.Terminated):  # swallowed, as llvmlite's ctypes callback does

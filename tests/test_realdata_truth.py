@@ -102,7 +102,7 @@ def test_truth_and_ingest_agree_on_a_window_of_a_real_dem(tmp_path, definition):
     """One read path: the GLD100 cube (ISIS3, radius offset, 0-360 E global equirectangular)
     through `truth --bbox` and through `ingest --bbox` gives the same slope and roughness on
     the same posts (an 80 km 'lander' spans 6 posts of 12.8 km)."""
-    from hdabench.scene_io import read_scene
+    from hdabench.io.scene_io import read_scene
 
     lander = tmp_path / "big.toml"
     lander.write_text(BIG)

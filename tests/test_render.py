@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hdabench.errors import InputError
 from hdabench.render.photometry import mcewen_l, reflectance
 from hdabench.render.sensor import Sensor, expose
 from hdabench.render.shadows import cast_shadows
+from hdabench.util.errors import InputError
 
 
 def test_flat_plane_radiance_equals_formula():

@@ -9,12 +9,12 @@ import pytest
 import rasterio
 from affine import Affine
 
-from hdabench.crs import geographic_crs, local_metric_crs
-from hdabench.errors import InputError, IntegrityError
-from hdabench.landers import get_lander
-from hdabench.scene import DescentFrame, FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
-from hdabench.scene_io import read_scene, read_scene_input, write_scene
+from hdabench.io.scene_io import read_scene, read_scene_input, write_scene
+from hdabench.model.crs import geographic_crs, local_metric_crs
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import DescentFrame, FeatureTable, Provenance, Scene, SceneInput, Sun, TruthLayers
 from hdabench.truth import compute_truth
+from hdabench.util.errors import InputError, IntegrityError
 
 
 def make_scene(body="moon", with_extras=True) -> Scene:

@@ -8,30 +8,30 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hdabench.colmap_text import (
+from hdabench.io.colmap_text import (
     quaternion_to_rotation,
     read_cameras,
     read_images,
     rotation_to_quaternion,
     write_model,
 )
-from hdabench.errors import InputError
 from hdabench.render.camera import PinholeCamera, look_at
 from hdabench.render.trajectory import GlideApproach
+from hdabench.util.errors import InputError
 
 TINY = {"size": 256, "frames": 3, "frame_px": 96, "sun_elevations_deg": (10.0, 20.0),
         "approach": GlideApproach(60.0, 25.0, 20.0, 5.0)}  # fmt: skip
 
 
 def _tiny_override():  # type: ignore[no-untyped-def]
-    from hdabench.suites import MOON_CLASSES
+    from hdabench.datasets.suites import MOON_CLASSES
 
     return {**TINY, "classes": MOON_CLASSES[1:2]}
 
 
 @pytest.fixture(scope="module")
 def descent(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from hdabench.suites import build_suite
+    from hdabench.datasets.suites import build_suite
 
     return build_suite(
         "synth-moon-descent-v1", tmp_path_factory.mktemp("d") / "s", 1, _override=_tiny_override()
@@ -77,8 +77,8 @@ def test_bad_model_files(tmp_path: Path, file: str, text: str, match: str) -> No
 
 
 def test_descent_suite_layout_and_determinism(descent: Path, tmp_path: Path) -> None:
-    from hdabench.scene_io import read_scene
-    from hdabench.suites import build_suite
+    from hdabench.datasets.suites import build_suite
+    from hdabench.io.scene_io import read_scene
 
     meta = json.loads((descent / "suite.json").read_text())
     assert (
@@ -108,12 +108,12 @@ def test_descent_suite_layout_and_determinism(descent: Path, tmp_path: Path) -> 
 
 
 def test_sequence_track_gets_frames_and_2d_track_does_not(descent: Path, tmp_path: Path) -> None:
-    from hdabench.evaluate import evaluate
+    from hdabench.harness.evaluate import evaluate
 
     method = tmp_path / "m.py"
     want = tmp_path / "want"
     method.write_text(
-        "import numpy as np\nfrom hdabench.method import Detection\n"
+        "import numpy as np\nfrom hdabench.methods.contract import Detection\n"
         "def method(scene):\n"
         f"    want = int(open({str(want)!r}).read())\n"
         "    if len(scene.frames) != want:\n"
@@ -132,8 +132,8 @@ def test_sequence_track_gets_frames_and_2d_track_does_not(descent: Path, tmp_pat
 
 
 def test_sequence_track_needs_a_sequence_suite(tmp_path: Path) -> None:
-    from hdabench.evaluate import evaluate
-    from hdabench.suites import build_suite
+    from hdabench.datasets.suites import build_suite
+    from hdabench.harness.evaluate import evaluate
 
     plain = build_suite(
         "synth-moon-tiny", tmp_path / "t", 1, _override={"size": 128, "sun_elevations_deg": (20.0,)}
@@ -143,7 +143,7 @@ def test_sequence_track_needs_a_sequence_suite(tmp_path: Path) -> None:
 
 
 def test_frames_option_only_for_sequence_suites(tmp_path: Path) -> None:
-    from hdabench.suites import build_suite
+    from hdabench.datasets.suites import build_suite
 
     with pytest.raises(InputError, match="no descent frames"):
         build_suite("synth-moon-tiny", tmp_path / "x", 1, frames=5)
@@ -154,7 +154,7 @@ def test_frames_option_only_for_sequence_suites(tmp_path: Path) -> None:
 def test_posada_branches_on_the_sequence_track(descent: Path, tmp_path: Path) -> None:
     """All three variants run on a sequence suite; recon-v1 is scored beside hda-v1, whose
     figures for branches=2d are those of the 2d track (version 2 answers as version 1)."""
-    from hdabench.evaluate import evaluate
+    from hdabench.harness.evaluate import evaluate
 
     out = {}
     for b in ("2d", "3d", "2d+3d"):

@@ -10,11 +10,11 @@ import rasterio
 from conftest import mini_override
 
 from hdabench.cli import main
-from hdabench.errors import InputError
-from hdabench.landers import get_lander
-from hdabench.scene_io import read_scene
-from hdabench.suites import build_suite, get_suite
+from hdabench.datasets.suites import build_suite, get_suite
+from hdabench.io.scene_io import read_scene
+from hdabench.model.landers import get_lander
 from hdabench.truth.dispersion import p_safe_map
+from hdabench.util.errors import InputError
 
 MINI = mini_override()
 
@@ -99,7 +99,7 @@ def test_unknown_suite_cli(capsys):
 
 
 def test_interrupted_build_leaves_no_half_scene(tmp_path, monkeypatch):
-    import hdabench.scene_io as sio
+    import hdabench.io.scene_io as sio
 
     calls = {"n": 0}
     real = sio._write_tif

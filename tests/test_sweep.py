@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hdabench.errors import InputError
-from hdabench.evaluate import open_suite
-from hdabench.scene_io import read_scene
-from hdabench.sweep import parse_over, sweep
+from hdabench.harness.evaluate import open_suite
+from hdabench.harness.sweep import parse_over, sweep
+from hdabench.io.scene_io import read_scene
+from hdabench.util.errors import InputError
 
 
 def test_a_sun_sweep_keeps_the_terrain_and_changes_the_sun(
@@ -66,7 +66,7 @@ def test_bad_factors_are_refused() -> None:
 def test_a_gsd_variant_blurs_the_image_and_keeps_the_truth(
     eval_suite: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from hdabench.sweep import build_variant
+    from hdabench.harness.sweep import build_variant
 
     monkeypatch.setenv("HDABENCH_DATA", str(tmp_path / "data"))
     base = open_suite(str(eval_suite))

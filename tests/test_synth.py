@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hdabench.errors import InputError
 from hdabench.synth.craters import (
     CraterPopulation,
     cumulative,
@@ -20,6 +19,7 @@ from hdabench.synth.craters import (
 from hdabench.synth.fractal import fractal_surface, rms_slope_deg
 from hdabench.synth.rocks import cumulative_number, fractional_area, golombek_q, stamp_rock
 from hdabench.synth.terrain import TerrainClass, generate_terrain
+from hdabench.util.errors import InputError
 
 
 def _check_bins(diam, cum, edges, area):

@@ -12,9 +12,9 @@ import pytest
 import rasterio
 
 from hdabench.cli import main
-from hdabench.errors import InputError
-from hdabench.scene_io import read_scene
-from hdabench.tiles import TileDataset, hazard_classes, write_tiles
+from hdabench.datasets.tiles import TileDataset, hazard_classes, write_tiles
+from hdabench.io.scene_io import read_scene
+from hdabench.util.errors import InputError
 
 
 @pytest.fixture(scope="module")

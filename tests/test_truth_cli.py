@@ -10,12 +10,12 @@ import pytest
 import rasterio
 from affine import Affine
 from conftest import write_dem
-from hdabench.loaders.truth_file import truth_file
 from rasterio.crs import CRS
 
 from hdabench.cli import main
-from hdabench.demo import example_dem
-from hdabench.landers import get_lander
+from hdabench.datasets.demo import example_dem
+from hdabench.loaders.truth_file import truth_file
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
 
 

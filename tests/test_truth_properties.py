@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hdabench.landers import get_lander
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
 from hdabench.truth.reference import reference_truth
 
@@ -98,15 +98,15 @@ def test_pads_v1_tie_picks_one_facet_v2_takes_the_worst():
 _TRUTH_BITS = """
 import hashlib, sys
 import numpy as np
-from hdabench.demo import example_dem
-from hdabench.landers import get_lander
+from hdabench.datasets.demo import example_dem
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
 z = example_dem(160, 0.1, seed=3)
 for d in ("plane", "pads", "pads-v2"):
     t = compute_truth(z, 0.1, get_lander("nova-c"), d)
     print(d, *(hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
                for a in (t.slope_deg, t.roughness_m, t.safe)))
-from hdabench.suites import get_suite
+from hdabench.datasets.suites import get_suite
 from hdabench.synth.scene_gen import generate_scene
 s = generate_scene(get_suite("synth-moon-tiny").specs()[0][0])  # terrain, render, shadow, truth
 print("scene", *(hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]

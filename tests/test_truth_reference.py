@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from conftest import custom_lander
 
-from hdabench.demo import example_dem
-from hdabench.landers import get_lander
+from hdabench.datasets.demo import example_dem
+from hdabench.model.landers import get_lander
 from hdabench.truth import compute_truth
 from hdabench.truth.reference import reference_truth
 

@@ -10,10 +10,10 @@ import shutil
 import pytest
 
 from hdabench.cli import main
-from hdabench.errors import IntegrityError
-from hdabench.evaluate import evaluate, open_suite
-from hdabench.scene_io import read_scene_input
-from hdabench.tiles import write_tiles
+from hdabench.datasets.tiles import write_tiles
+from hdabench.harness.evaluate import evaluate, open_suite
+from hdabench.io.scene_io import read_scene_input
+from hdabench.util.errors import IntegrityError
 
 
 @pytest.fixture

@@ -28,10 +28,10 @@ import hdabench
 where = pathlib.Path(hdabench.__file__).resolve()
 if root in where.parents:
     sys.exit(f"wheel-smoke: hdabench imported from the checkout ({where}), not the wheel")
-for mod in ("hdabench.suites", "hdabench.loaders.ingest", "hdabench.synth.terrain", "hdabench.render.photometry",
-            "hdabench.baselines.posada", "hdabench.metrics.hda_v1", "hdabench.leaderboard.render"):
+for mod in ("hdabench.datasets.suites", "hdabench.loaders.ingest", "hdabench.synth.terrain", "hdabench.render.photometry",
+            "hdabench.baselines.posada", "hdabench.metrics.hda_v1", "hdabench.leaderboard.tables"):
     importlib.import_module(mod)
-from hdabench.landers import builtin_profiles
+from hdabench.model.landers import builtin_profiles
 from hdabench.loaders.fetch import builtin_recipes
 assert builtin_profiles() and builtin_recipes(), "data files missing from the wheel"
 print(f"wheel-smoke: imports from {where.parent}")

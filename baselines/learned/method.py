@@ -32,15 +32,15 @@ from typing import Any
 
 import cv2
 import numpy as np
-from hdabench.baselines.learned.features import feature_names, pixel_features
 from numpy.typing import NDArray
 
-from hdabench.errors import InputError
-from hdabench.landers import get_lander
-from hdabench.method import Detection
-from hdabench.scene import SceneInput
-from hdabench.sites import best_score_sites
+from hdabench.baselines.learned.features import feature_names, pixel_features
+from hdabench.methods.contract import Detection
+from hdabench.methods.sites import best_score_sites
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import SceneInput
 from hdabench.truth.dispersion import p_safe_map
+from hdabench.util.errors import InputError
 
 
 def safety_from_probability(p: NDArray[np.floating], threshold: float) -> NDArray[np.float32]:
@@ -143,7 +143,7 @@ class Learned:
         )
 
     def fit(self, tiles: Any) -> None:
-        """Train on a :class:`hdabench.tiles.TileDataset` of the train split (module docstring)."""
+        """Train on a :class:`hdabench.datasets.tiles.TileDataset` of the train split (module docstring)."""
         x, y, g = self._samples(tiles)
         if len(np.unique(y)) < 2:
             raise InputError("learned: the train tiles hold only one class (all safe or all unsafe)")

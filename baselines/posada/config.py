@@ -6,7 +6,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from hdabench.errors import InputError
+from hdabench.util.errors import InputError
 
 BRANCHES = ("auto", "2d", "3d", "2d+3d")
 
@@ -213,7 +213,7 @@ class PosadaConfig:
         values: dict[str, Any] = {}
         for name, v in params.items():
             if name not in known:
-                from hdabench.errors import did_you_mean
+                from hdabench.util.errors import did_you_mean
 
                 raise InputError(f"unknown posada parameter {name!r}{did_you_mean(name, list(known))}")
             default = getattr(cls(), name)

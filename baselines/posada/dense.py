@@ -18,11 +18,11 @@ import math
 
 import cv2
 import numpy as np
-from hdabench.baselines.posada.config import PosadaConfig
-from hdabench.baselines.posada.terrain3d import grid_to_map, upsample_cells
 from numpy.typing import NDArray
 
-from hdabench.scene import DescentFrame
+from hdabench.baselines.posada.config import PosadaConfig
+from hdabench.baselines.posada.terrain3d import grid_to_map, upsample_cells
+from hdabench.model.scene import DescentFrame
 
 Pose = tuple[NDArray[np.float64], NDArray[np.float64]]
 

@@ -10,13 +10,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from hdabench.baselines.posada.method import PosadaResult
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle
 from skimage.segmentation import find_boundaries
 
-from hdabench.scene import TruthLayers
-from hdabench.show import save_figure
+from hdabench.baselines.posada.method import PosadaResult
+from hdabench.model.scene import TruthLayers
+from hdabench.util.figure import save_figure
 
 
 def stage_figure(res: PosadaResult, title: str, out: str | Path) -> Path:

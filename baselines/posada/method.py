@@ -8,14 +8,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from hdabench.baselines.posada import dense, sfm, stages, terrain3d
-from hdabench.baselines.posada.config import PosadaConfig
 from numpy.typing import NDArray
 
-from hdabench.errors import InputError
-from hdabench.landers import get_lander
-from hdabench.method import Detection, Site
-from hdabench.scene import SceneInput
+from hdabench.baselines.posada import dense, sfm, stages, terrain3d
+from hdabench.baselines.posada.config import PosadaConfig
+from hdabench.methods.contract import Detection, Site
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import SceneInput
+from hdabench.util.errors import InputError
 
 
 @dataclass

@@ -31,10 +31,10 @@ from typing import Any
 
 import cv2
 import numpy as np
-from hdabench.baselines.posada.config import PosadaConfig
 from numpy.typing import NDArray
 
-from hdabench.scene import DescentFrame
+from hdabench.baselines.posada.config import PosadaConfig
+from hdabench.model.scene import DescentFrame
 
 
 @dataclass

@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from hdabench.baselines.posada.config import PosadaConfig
 from numpy.typing import NDArray
 from skimage.segmentation import slic
+
+from hdabench.baselines.posada.config import PosadaConfig
 
 
 def normalise(image: NDArray[np.generic]) -> tuple[NDArray[np.float32], bool]:

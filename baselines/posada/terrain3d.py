@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
-from hdabench.landers import LanderProfile
+from hdabench.model.landers import LanderProfile
 from hdabench.truth.compute import compute_truth
 
 # the origin of each site's plane fit lies this far below the site (m): eq. 2.9 fits

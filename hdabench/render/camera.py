@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench.errors import InputError, did_you_mean
 from hdabench.render.sensor import Sensor
-from hdabench.tomlfile import builtin_profiles
+from hdabench.util.errors import InputError, did_you_mean
+from hdabench.util.tomlfile import builtin_profiles
 
 _FIELDS = (
     "width_px",

@@ -22,11 +22,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench import fixedmath as fm
-from hdabench.errors import HdabenchError
 from hdabench.render.camera import PinholeCamera, pixel_rays
 from hdabench.render.photometry import dot3, lunar_lambert, sun_vector, surface_normals
 from hdabench.render.sensor import Sensor, expose
+from hdabench.util import fixedmath as fm
+from hdabench.util.errors import HdabenchError
 
 PERSPECTIVE_VERSION = "perspective-1"
 CRACK_NUDGE = 2e-6  # direction change (rad) of a re-cast ray that slipped through an edge

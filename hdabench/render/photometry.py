@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench.errors import InputError
+from hdabench.util.errors import InputError
 
 PHOTOMETRY = ("lunar-lambert", "lambert")
 

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter
 
-from hdabench.errors import InputError
+from hdabench.util.errors import InputError
 
 
 @dataclass(frozen=True)

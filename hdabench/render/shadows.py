@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
-from hdabench.errors import InputError
+from hdabench.util.errors import InputError
 
 
 @njit(cache=True, parallel=True, fastmath=False)

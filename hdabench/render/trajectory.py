@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench.errors import InputError
 from hdabench.render.camera import look_at
+from hdabench.util.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench.errors import InputError
 from hdabench.synth.rocks import MIN_ROCK_PX
 from hdabench.synth.terrain import Terrain, TerrainClass, _Features, add_craters, add_rocks
+from hdabench.util.errors import InputError
 
 RESOLVED_POSTS = 5.0
 

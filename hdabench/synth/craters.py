@@ -35,8 +35,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter
 
-from hdabench import fixedmath as fm
-from hdabench.errors import InputError
+from hdabench.util import fixedmath as fm
+from hdabench.util.errors import InputError
 
 NPF_MOON = (
     -3.0876, -3.557528, 0.781027, 1.021521, -0.156012, -0.444058,

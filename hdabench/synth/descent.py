@@ -19,14 +19,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.ndimage import distance_transform_edt, gaussian_filter, map_coordinates
 
-from hdabench.errors import InputError
+from hdabench.model.scene import DescentFrame, FramePose, Scene, SceneInput
 from hdabench.render.camera import PinholeCamera, frame_camera, get_camera, rays_through
-from hdabench.render.nadir import albedo_map
 from hdabench.render.perspective import PERSPECTIVE_VERSION, HeightGrid, TerrainScene, render_frame
 from hdabench.render.trajectory import GlideApproach, Pose, glide_poses, navigation_estimate
-from hdabench.scene import DescentFrame, FramePose, Scene, SceneInput
+from hdabench.synth.albedo import albedo_map
 from hdabench.synth.scene_gen import SceneSpec, generate_scene_albedo
 from hdabench.synth.terrain import generate_terrain
+from hdabench.util.errors import InputError
 
 BLEND_M = 20.0  # width of the band where the outer terrain is pulled onto the landing area
 DETAIL_M = 1.0  # ... and where the landing area's small-scale relief at its edge fades out

@@ -13,8 +13,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench import fixedmath as fm
-from hdabench.errors import InputError
+from hdabench.util import fixedmath as fm
+from hdabench.util.errors import InputError
 
 
 def fractal_surface(
@@ -37,7 +37,7 @@ def fractal_surface(
     fx = np.fft.rfftfreq(shape[1])[None, :]
     f = np.hypot(fx, fy)
     f[0, 0] = 1.0
-    amp = fm.power(f, -(hurst + 1.0))  # the same bits on every CPU (hdabench.fixedmath)
+    amp = fm.power(f, -(hurst + 1.0))  # the same bits on every CPU (hdabench.util.fixedmath)
     amp[0, 0] = 0.0
     spec = amp * (rng.normal(size=f.shape) + 1j * rng.normal(size=f.shape))
     z = np.fft.irfft2(spec, s=shape)

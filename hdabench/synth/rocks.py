@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.special import exp1
 
-from hdabench import fixedmath as fm
-from hdabench.errors import InputError
+from hdabench.util import fixedmath as fm
+from hdabench.util.errors import InputError
 
 HEIGHT_FRAC = 0.5
 MIN_ROCK_PX = 1.5

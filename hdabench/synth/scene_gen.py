@@ -14,17 +14,18 @@ import numpy as np
 from affine import Affine
 
 from hdabench import __version__
-from hdabench.crs import local_metric_crs
-from hdabench.errors import HdabenchError
-from hdabench.landers import get_lander
-from hdabench.render.nadir import albedo_map, render_nadir_albedo
+from hdabench.model.crs import local_metric_crs
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import Provenance, Scene, SceneInput, Sun, TruthLayers
+from hdabench.render.nadir import render_nadir_albedo
 from hdabench.render.sensor import Sensor
 from hdabench.render.shadows import cast_shadows
-from hdabench.scene import Provenance, Scene, SceneInput, Sun, TruthLayers
+from hdabench.synth.albedo import albedo_map
 from hdabench.synth.terrain import TerrainClass, generate_terrain
 from hdabench.truth import compute_truth
 from hdabench.truth.compute import DEFINITION_VERSIONS
 from hdabench.truth.dispersion import p_safe_map
+from hdabench.util.errors import HdabenchError
 
 GENERATOR = "hdabench.synth"
 MIN_P_SAFE = 0.5

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench.scene import FeatureTable
+from hdabench.model.scene import FeatureTable
 from hdabench.synth.craters import CraterPopulation, cumulative, sample_diameters, stamp_crater
 from hdabench.synth.fractal import fractal_surface
 from hdabench.synth.rocks import MIN_ROCK_PX, cumulative_number, number_density, stamp_rock

@@ -35,13 +35,14 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench import fixedmath as fm
-from hdabench.errors import InputError
-from hdabench.landers import LanderProfile
+from hdabench.model.landers import LanderProfile
 from hdabench.truth import kernels
 from hdabench.truth.footprint import disk_mask, disk_row_halfwidths, pad_layout
+from hdabench.util import fixedmath as fm
+from hdabench.util.constants import TRUTH_DEFINITIONS
+from hdabench.util.errors import InputError
 
-DEFINITIONS = ("pads", "pads-v2", "plane")
+DEFINITIONS = TRUTH_DEFINITIONS
 DEFINITION_VERSIONS = {"plane": "plane-v1", "pads": "pads-v1", "pads-v2": "pads-v2"}
 DEFAULT_STEP_DEG = 10.0
 MIN_FOOTPRINT_RADIUS_PX = 2.0

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter
 
-from hdabench.errors import InputError
+from hdabench.util.errors import InputError
 
 
 def _check(gsd_m: float, sigma_m: float) -> None:

@@ -23,8 +23,8 @@ from itertools import combinations
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench import fixedmath as fm
-from hdabench.errors import InputError
+from hdabench.util import fixedmath as fm
+from hdabench.util.errors import InputError
 
 
 def disk_offsets(radius_px: float) -> NDArray[np.int64]:

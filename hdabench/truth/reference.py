@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from hdabench.landers import LanderProfile
+from hdabench.model.landers import LanderProfile
 from hdabench.truth.compute import DEFAULT_STEP_DEG, footprint_grid
 from hdabench.truth.footprint import disk_offsets, pad_layout
 

@@ -4,7 +4,7 @@ import os
 
 import numpy as np
 
-from hdabench.method import Detection
+from hdabench.methods.contract import Detection
 
 
 def _ok(scene):

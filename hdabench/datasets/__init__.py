@@ -1,0 +1,1 @@
+"""Suites: the catalog, building, opening (SuiteRef), training tiles, verification."""

@@ -1,0 +1,63 @@
+"""The worker side of an evaluation: a method loaded once per worker, called once per scene.
+
+:func:`call_method` times one call and turns whatever the method does (an answer, an
+exception, ``sys.exit``) into a result of its scene: ``(status, payload, seconds)`` with
+``status`` one of :data:`OUTCOMES`; :func:`pickled_result` makes that picklable for the trip
+back (the local pool and Dask tasks alike).
+"""
+
+from __future__ import annotations
+
+import pickle
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+from hdabench.methods.registry import import_for_unpickling, load_method
+
+# a scene's outcome, as the pool and the cluster report it: the method answered, raised,
+# took its worker down with it, or ran past the time limit
+OUTCOMES = ("ok", "error", "crashed", "timeout")
+
+_WORKER: dict[str, Any] = {}
+
+
+def worker_init(spec: str, params: dict[str, Any], blob: bytes | None, threads: int) -> None:
+    """Load the method once in a pool worker: by ``spec`` and ``params``, or unpickled from
+    ``blob`` (a fitted method); numba gets ``threads`` threads."""
+    import numba  # in the worker only: the pool's parent need not load it
+
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    if blob is not None:
+        import_for_unpickling(spec)
+    _WORKER["method"] = pickle.loads(blob) if blob is not None else load_method(spec, params).method
+
+
+def worker_run(scene: Any) -> tuple[str, Any, float]:
+    """Run the method on one scene: ('ok', Detection, seconds) or ('error', message, seconds)."""
+    return call_method(_WORKER["method"], scene)
+
+
+def call_method(method: Any, scene: Any) -> tuple[str, Any, float]:
+    """``method(scene)``, timed: ('ok', answer, seconds) or ('error', reason, seconds)."""
+    t0 = time.perf_counter()
+    try:
+        out = method(scene)
+    except BaseException as err:  # its own failure, sys.exit() and KeyboardInterrupt too: per scene
+        dt = time.perf_counter() - t0
+        tb = traceback.extract_tb(err.__traceback__)
+        where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
+        return "error", f"method raised {type(err).__name__}: {err}{where}", dt
+    dt = time.perf_counter() - t0
+    return "ok", out, dt
+
+
+def pickled_result(result: tuple[str, Any, float]) -> bytes:
+    """A (status, answer, seconds) result as bytes; an answer that cannot be pickled becomes
+    an error of its scene (used by the local workers and by Dask tasks alike)."""
+    try:
+        return pickle.dumps(result)
+    except Exception as err:  # the answer itself is at fault
+        reason = f"method returned an answer that cannot be pickled ({type(err).__name__}: {err})"
+        return pickle.dumps(("error", reason, result[2]))

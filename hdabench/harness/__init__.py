@@ -1,0 +1,1 @@
+"""Evaluation: evaluate(), tracks, scoring, the run record, fitting, sweeps, figures."""

@@ -1,0 +1,162 @@
+"""Fitting a method before evaluation, and keeping the fitted model with its results.
+
+A method with ``fit`` is trained once per run on the suite's train split, in the main
+process, before any scene runs. What ``fit`` receives depends on the method's ``fit_on``:
+
+* ``"scenes"`` (the default): the list of train-split :class:`~hdabench.model.scene.Scene`
+  objects, truth included;
+* ``"tiles"``: a :class:`~hdabench.datasets.tiles.TileDataset` of the train split, made by
+  ``hdabench tiles`` (npz format, all layers, ``fit_tile_size`` px windows every
+  ``fit_tile_size`` px, default 256) into ``<data dir>/tiles/<suite>-<sha256[:12]>-<size>``
+  and reused by every later fit on the same suite.
+
+The fitted method is pickled to ``model.pkl`` in the run folder, and ``run.json`` records
+its sha256, size, the fit time and what it was fitted on (``model``). Running the same run
+again (to resume it or to score it once more) loads that file instead of fitting again, when
+its sha256 is the recorded one; ``--model PATH`` (a run folder or its ``model.pkl``) reuses
+the model of another run of the same method, version, parameters and suite, for example
+the run on ``test`` for a run on ``val``. A model file is a pickle: load only your own.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from hdabench.datasets.suite_ref import SuiteRef
+from hdabench.datasets.tiles import TileDataset, write_tiles
+from hdabench.harness.record import RunRecord
+from hdabench.io.scene_io import read_scene
+from hdabench.util.atomic import atomic_path
+from hdabench.util.errors import InputError
+from hdabench.util.paths import data_dir
+
+MODEL_FILE = "model.pkl"
+FIT_ON = ("scenes", "tiles")
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _load(path: Path, want_sha: str | None, lm: Any) -> tuple[bytes, Any]:
+    blob = path.read_bytes()
+    if want_sha is not None and _sha(blob) != want_sha:
+        raise InputError(
+            f"{path}: sha256 {_sha(blob)[:12]}... is not the {want_sha[:12]}... its run.json records; "
+            "the model file was changed: delete it to fit again, or use another --run"
+        )
+    try:
+        method = pickle.loads(blob)
+    except Exception as err:  # a damaged pickle can raise almost anything
+        raise InputError(
+            f"{path}: cannot be loaded as a fitted {lm.name} model ({type(err).__name__}: {err})"
+        ) from None
+    if type(method) is not type(lm.method):
+        raise InputError(
+            f"{path}: holds a {type(method).__name__}, not a fitted {lm.name} ({type(lm.method).__name__})"
+        )
+    return blob, method
+
+
+def other_run_model(path: Path, lm: Any, suite_sha: str) -> tuple[Path, dict[str, Any]]:
+    """The model file of ``--model PATH`` and its run's record, checked against this run."""
+    file = path / MODEL_FILE if path.is_dir() else path
+    if not file.is_file():
+        raise InputError(f"--model {path}: no {MODEL_FILE} there (give a run folder of a fitted method)")
+    try:
+        rec = RunRecord.read(file.parent)
+    except InputError:
+        rec = None
+    if rec is None or not rec.model:
+        raise InputError(f"--model {path}: {file.parent / 'run.json'} records no fitted model")
+    checks = {
+        "method": (rec.method.name, lm.name),
+        "method version": (rec.method.version, lm.version),
+        "method params": (rec.method.params, lm.params),
+        "method source": (rec.method.source_sha256, lm.source_sha256),
+        "suite sha256": (rec.suite.sha256, suite_sha),
+    }
+    for what, (a, b) in checks.items():
+        if a != b:
+            raise InputError(f"--model {path}: fitted with another {what} ({a!r} != {b!r})")
+    return file, dict(rec.model)
+
+
+def _fit_input(lm: Any, suite_ref: SuiteRef, log: Callable[[str], None]) -> tuple[Any, dict[str, Any]]:
+    """What ``fit`` is given (module docstring), and how results describe it."""
+
+    fit_on = str(getattr(lm.method, "fit_on", "scenes"))
+    if fit_on not in FIT_ON:
+        raise InputError(f"method {lm.name}: fit_on must be one of {FIT_ON}, got {fit_on!r}")
+    ids = suite_ref.scene_ids("train")
+    if not ids:
+        raise InputError(f"suite {suite_ref.name} has no train scenes to fit {lm.name} on")
+    if fit_on == "scenes":
+        log(f"fitting {lm.name} on {len(ids)} train scenes")
+        suite_ref.check_scenes(ids)
+        scenes = [read_scene(suite_ref.scene_dir(s)) for s in ids]
+        return scenes, {"fit_on": "scenes", "n_scenes": len(ids)}
+    size = getattr(lm.method, "fit_tile_size", 256)
+    if not (isinstance(size, int) and size >= 8):
+        raise InputError(f"method {lm.name}: fit_tile_size must be an integer >= 8, got {size!r}")
+    sha = suite_ref.meta["sha256"]
+    out = data_dir() / "tiles" / f"{suite_ref.name}-{sha[:12]}-{size}"
+    rep = write_tiles(str(suite_ref.folder), out, split="train", size=size, stride=size, fmt="npz")
+    head = json.loads((out / "tiles.json").read_text(encoding="utf-8"))
+    log(f"fitting {lm.name} on {rep.n_tiles} train tiles of {size} px from {rep.n_scenes} scenes ({out})")
+    desc = {"fit_on": "tiles", "tiles": str(out), "tiles_sha256": head["sha256"], "n_tiles": rep.n_tiles,
+            "tile_size": size, "n_scenes": rep.n_scenes}  # fmt: skip
+    return TileDataset(out, split="train"), desc
+
+
+def fitted_model(
+    lm: Any,
+    suite_ref: SuiteRef,
+    folder: Path,
+    suite_sha: str,
+    reuse: str | Path | None,
+    log: Callable[[str], None],
+    resuming: bool,
+    recorded: dict[str, Any],
+) -> tuple[bytes, dict[str, Any]]:
+    """The pickled fitted method for a run, and the ``model`` record of its run.json: loaded
+    from ``reuse``, or from this run's own ``model.pkl`` when ``recorded`` (the run's earlier
+    record) gives its sha256, else fitted now."""
+    own = folder / MODEL_FILE
+    if reuse is not None:
+        file, rec = other_run_model(Path(reuse), lm, suite_sha)
+        blob, _ = _load(file, rec.get("sha256"), lm)
+        log(f"using the fitted model of {file.parent} (sha256 {rec['sha256'][:12]}...)")
+        if file.resolve() != own.resolve():
+            with atomic_path(own) as tmp:
+                tmp.write_bytes(blob)
+        return blob, {**rec, "copied_from": str(file)}
+    rec = recorded
+    if own.is_file() and rec.get("sha256"):
+        blob, _ = _load(own, rec["sha256"], lm)
+        log(f"using this run's fitted model {own} (sha256 {rec['sha256'][:12]}...)")
+        return blob, rec
+    if resuming:
+        log(f"run {folder} has results but no fitted model: fitting again (deterministic fits agree)")
+    fit_arg, desc = _fit_input(lm, suite_ref, log)
+    t0 = time.perf_counter()
+    lm.method.fit(fit_arg)
+    fit_s = time.perf_counter() - t0
+    try:
+        blob = pickle.dumps(lm.method)
+    except Exception as err:
+        raise InputError(f"method {lm.name}: a fitted method must be picklable ({err})") from None
+    with atomic_path(own) as tmp:
+        tmp.write_bytes(blob)
+    report = getattr(lm.method, "fit_report", None)
+    meta = {"file": MODEL_FILE, "sha256": _sha(blob), "bytes": len(blob), "fit_s": round(fit_s, 3), **desc}
+    if isinstance(report, dict):
+        meta["report"] = json.loads(json.dumps(report, default=str))
+    log(f"fitted {lm.name} in {fit_s:.1f} s; model saved to {own}")
+    return blob, meta

@@ -1,0 +1,215 @@
+"""The run record, ``run.json``: what ran, on what, with which settings and versions.
+
+:class:`RunRecord` is read and written here only; the harness, fitting and the leaderboard
+use its fields, never key strings. A run's *identity* (:meth:`RunRecord.identity`) is what
+must match for a run folder to be resumed: the suite and split, the method (name, version,
+parameters, source), the metric signature and groups, and the lidar profile. Everything else
+(dates, the executor, package versions) describes one sitting of the run.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import platform
+import subprocess
+from dataclasses import asdict, dataclass, field, replace
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from hdabench import __version__
+from hdabench.util.atomic import write_text_atomic
+from hdabench.util.errors import InputError
+
+RUN_FILE = "run.json"
+_PACKAGES = ("numpy", "scipy", "rasterio", "opencv-python-headless", "numba", "scikit-image", "pandas")
+
+
+@dataclass(frozen=True)
+class MethodRecord:
+    """The method of a run: registered name, how it was named, version, parameters, the
+    sha256 of its source file and its one-line description."""
+
+    name: str
+    spec: str
+    version: str
+    params: dict[str, Any]
+    source_sha256: str | None
+    description: str
+
+
+@dataclass(frozen=True)
+class SuiteRecord:
+    """The suite a run scored: name, sha256 (the suite's identity), folder, split, and how it
+    was made (generator and version, the catalog name it was built from)."""
+
+    name: str
+    sha256: str
+    folder: str
+    split: str
+    generator_version: Any = None
+    generator: Any = None
+    built_from: Any = None
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """``run.json`` (module docstring). ``metrics`` holds the metric groups' signatures
+    (hda-v1's version, signature, Monte-Carlo seed and samples, threshold, and ``groups``
+    for the others); ``model`` a fitted method's record (:mod:`.fitting`); ``executor``
+    where the scenes ran."""
+
+    run: str
+    method: MethodRecord
+    suite: SuiteRecord
+    metrics: dict[str, Any]
+    truth_definition: Any
+    lander: Any
+    track: str
+    seeds: dict[str, Any]
+    harness: dict[str, Any]
+    packages: dict[str, str] = field(default_factory=dict)
+    git: str | None = None
+    hdabench_version: str = __version__
+    lidar: dict[str, Any] | None = None
+    model: dict[str, Any] | None = None
+    executor: dict[str, Any] | None = None
+    date: str | None = None
+    finished: str | None = None
+    partial: bool = True
+    complete: bool = False
+
+    # ------------------------------------------------------------ identity
+    def identity(self) -> dict[str, Any]:
+        """What must match for a folder holding this run to be resumed (module docstring)."""
+        return {
+            "suite sha256": self.suite.sha256,
+            "split": self.suite.split,
+            "method version": self.method.version,
+            "method params": self.method.params,
+            "method source (sha256 of its file)": self.method.source_sha256,
+            "metrics signature": self.metrics.get("signature"),
+            "metric groups": self.metrics.get("groups"),
+            "lidar profile": self.lidar,
+        }
+
+    def first_difference(self, other: RunRecord) -> tuple[str, Any, Any] | None:
+        """``(what, other's, this run's)`` for the first part of the identity that differs."""
+        mine, theirs = self.identity(), other.identity()
+        for what, now in mine.items():
+            if theirs[what] != now:
+                return what, theirs[what], now
+        return None
+
+    # ------------------------------------------------------------ on disk
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON object of ``run.json``, keys in their documented order; optional parts
+        that are not set are left out."""
+        d = asdict(self)
+        out: dict[str, Any] = {}
+        for k in ("run", "method", "suite", "metrics", "truth_definition", "lander", "track", "lidar",
+                  "seeds", "harness", "packages", "git", "hdabench_version", "model", "executor",
+                  "date", "finished", "partial", "complete"):  # fmt: skip
+            if k in ("lidar", "model", "executor", "finished") and d[k] is None:
+                continue
+            out[k] = d[k]
+        if "groups" in out["metrics"] and out["metrics"]["groups"] is None:
+            del out["metrics"]["groups"]
+        return out
+
+    def write(self, folder: Path) -> None:
+        """Write ``folder/run.json`` atomically."""
+        write_text_atomic(folder / RUN_FILE, json.dumps(self.to_dict(), indent=1))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> RunRecord:
+        """A record from a parsed ``run.json`` (of this or an earlier 0.1 version)."""
+        m, s = d.get("method") or {}, d.get("suite") or {}
+        return cls(
+            run=str(d.get("run", "")),
+            method=MethodRecord(
+                str(m.get("name", "")),
+                str(m.get("spec", "")),
+                str(m.get("version", "")),
+                dict(m.get("params") or {}),
+                m.get("source_sha256"),
+                str(m.get("description", "")),
+            ),
+            suite=SuiteRecord(
+                str(s.get("name", "")),
+                str(s.get("sha256", "")),
+                str(s.get("folder", "")),
+                str(s.get("split", "")),
+                s.get("generator_version"),
+                s.get("generator"),
+                s.get("built_from"),
+            ),
+            metrics=dict(d.get("metrics") or {}),
+            truth_definition=d.get("truth_definition"),
+            lander=d.get("lander"),
+            track=str(d.get("track", "2d")),
+            seeds=dict(d.get("seeds") or {}),
+            harness=dict(d.get("harness") or {}),
+            packages=dict(d.get("packages") or {}),
+            git=d.get("git"),
+            hdabench_version=str(d.get("hdabench_version", "")),
+            lidar=d.get("lidar"),
+            model=d.get("model"),
+            executor=d.get("executor"),
+            date=d.get("date"),
+            finished=d.get("finished"),
+            partial=bool(d.get("partial", True)),
+            complete=bool(d.get("complete", False)),
+        )
+
+    @classmethod
+    def read(cls, folder: Path) -> RunRecord | None:
+        """The record in ``folder/run.json``; None when there is none; a clear error when it is
+        not a JSON object."""
+        path = folder / RUN_FILE
+        if not path.exists():
+            return None
+        try:
+            d = json.loads(path.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
+            raise InputError(f"{path}: not valid JSON ({err}); use another --run") from None
+        if not isinstance(d, dict):
+            raise InputError(f"{path}: not a run record (a JSON object); use another --run")
+        return cls.from_dict(d)
+
+    def started(self) -> RunRecord:
+        """This record as written when a sitting starts: dated now, partial, not complete."""
+        return replace(self, date=now_utc(), finished=None, partial=True, complete=False)
+
+
+def now_utc() -> str:
+    """The time now, UTC, ISO 8601 to the second."""
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def git_hash() -> str | None:
+    """The git commit of the installed package's checkout, if it is one."""
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def package_versions() -> dict[str, str]:
+    """Python's and hdabench's version and those of the packages results depend on."""
+    out = {"python": platform.python_version(), "hdabench": __version__}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return out

@@ -1,0 +1,215 @@
+"""Scoring a run: the registry of metric groups, one scene's row, the suite summary.
+
+A metric group (``hda-v1``, ``recon-v1``) is registered in :data:`GROUPS` with its metric
+definitions, its versioned settings, how it scores one validated detection against one
+scene, its worst case (what a failed scene gets) and its suite aggregate. A track names the
+groups it is scored with (:mod:`.tracks`); nothing else in the harness branches on a group.
+A new group is a new module under ``metrics/`` and one entry here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from hdabench.methods.contract import Detection, MethodOutputError, validate_detection
+from hdabench.metrics import hda_v1, recon_v1
+from hdabench.metrics.hda_v1 import MetricDef
+from hdabench.model.landers import get_lander
+from hdabench.model.scene import Scene
+from hdabench.util.atomic import atomic_path
+
+MAP_PX = 256  # the longer side of a saved safety-map thumbnail
+
+
+@dataclass(frozen=True)
+class MetricGroup:
+    """A versioned group of metrics (module docstring)."""
+
+    version: str
+    metrics: tuple[MetricDef, ...]
+    config: Any  # the group's settings, with .signature(); recorded in run.json
+    score: Callable[[Detection, Scene, Any], dict[str, float]]
+    worst: Callable[[], dict[str, float]]
+    aggregate: Callable[[list[dict[str, Any]]], dict[str, float]]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.metrics)
+
+
+def _hda(det: Detection, scene: Scene, cfg: Any) -> dict[str, float]:
+    return hda_v1.score_scene(det, scene.truth, get_lander(scene.lander), scene.gsd_m, cfg)
+
+
+def _recon(det: Detection, scene: Scene, cfg: Any) -> dict[str, float]:
+    return recon_v1.score_dem(det.dem, scene.truth, cfg)
+
+
+GROUPS: dict[str, MetricGroup] = {
+    g.version: g
+    for g in (
+        MetricGroup(hda_v1.VERSION, hda_v1.METRICS, hda_v1.MetricsConfig(), _hda, hda_v1.worst_case,
+                    hda_v1.aggregate),
+        MetricGroup(recon_v1.VERSION, recon_v1.METRICS, recon_v1.ReconConfig(), _recon, recon_v1.worst_case,
+                    recon_v1.aggregate),
+    )
+}  # fmt: skip
+PRIMARY = hda_v1.VERSION  # every run is scored with it; its signature is the run's
+
+
+def metric_names(groups: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """The metric names of ``groups`` (unknown names left out), in group order."""
+    return tuple(n for g in groups if g in GROUPS for n in GROUPS[g].names)
+
+
+@dataclass(frozen=True)
+class Scoring:
+    """The metric groups one run scores: the primary group first, then the track's others."""
+
+    groups: tuple[MetricGroup, ...]
+
+    @classmethod
+    def of(cls, names: tuple[str, ...]) -> Scoring:
+        return cls(tuple(GROUPS[n] for n in names))
+
+    def record(self) -> dict[str, Any]:
+        """``run.json``'s ``metrics``: the primary group's settings and signature, and the
+        signature of each other group under ``groups``."""
+        hda = self.groups[0].config
+        out: dict[str, Any] = {
+            "version": hda.version, "signature": hda.signature(), "mc_seed": hda.mc_seed,
+            "mc_samples": hda.mc_samples, "threshold": hda.threshold,
+        }  # fmt: skip
+        others = {g.version: {"signature": g.config.signature()} for g in self.groups[1:]}
+        if others:
+            out["groups"] = others
+        return out
+
+    def worst(self) -> dict[str, float]:
+        """Every metric of every group at its worst value (a failed scene)."""
+        return {k: v for g in self.groups for k, v in g.worst().items()}
+
+    def score(self, det: Detection, scene: Scene) -> dict[str, float]:
+        return {k: v for g in self.groups for k, v in g.score(det, scene, g.config).items()}
+
+
+def row(scene_id: str, split: str, status: str, reason: str, t: float, shape: tuple[int, int],
+        metrics: dict[str, float]) -> dict[str, Any]:  # fmt: skip
+    """One row of ``scenes.csv``: the scene, its outcome, time (s, and s per megapixel), metrics."""
+    mpx = shape[0] * shape[1] / 1e6
+    return {
+        "scene": scene_id,
+        "split": split,
+        "status": status,
+        "reason": reason,
+        "time_s": t,
+        "mpx": mpx,
+        "time_per_mpx_s": t / mpx if mpx else float("nan"),
+        **metrics,
+    }
+
+
+def score_outcome(
+    scene: Scene, split: str, status: str, payload: Any, t: float, cfg: Scoring, maps_dir: Path | None
+) -> dict[str, Any]:
+    """The row of one scene's outcome: an answer validated and scored (its thumbnail saved to
+    ``maps_dir``), or a failure at the worst case with its reason."""
+    if status != "ok":
+        return row(scene.id, split, "failed", str(payload), t, scene.shape, cfg.worst())
+    try:
+        det = validate_detection(payload, scene.shape)
+    except MethodOutputError as err:
+        return row(scene.id, split, "failed", f"invalid output: {err}", t, scene.shape, cfg.worst())
+    m = cfg.score(det, scene)
+    if maps_dir is not None:
+        save_map(maps_dir / f"{scene.id}.npz", det)
+    return row(scene.id, split, "ok", "", t, scene.shape, m)
+
+
+def save_map(path: Path, det: Detection) -> None:
+    """A scene's answer, small: its safety map area-averaged to at most ``MAP_PX`` px (uint8,
+    255 = safe), the scene shape and the sites (row, col, score on the scene grid), for the
+    leaderboard's gallery (``maps/<scene>.npz`` in the run folder)."""
+    import cv2
+    import numpy as np
+
+    h, w = det.safety.shape
+    f = min(1.0, MAP_PX / max(h, w))
+    small = cv2.resize(det.safety, (max(1, round(w * f)), max(1, round(h * f))), interpolation=cv2.INTER_AREA)
+    sites = np.array([(s.row, s.col, s.score) for s in det.sites], np.float64).reshape(-1, 3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f_out:
+        np.savez_compressed(
+            f_out, safety=np.round(small * 255).astype(np.uint8), shape=np.array([h, w]), sites=sites
+        )
+
+
+def read_table(folder: Path) -> list[dict[str, Any]]:
+    """The rows of ``folder/scenes.csv`` (none when there is no table yet)."""
+    table = folder / "scenes.csv"
+    if not table.exists():
+        return []
+    df = pd.read_csv(
+        table,
+        dtype={"reason": str, "scene": str, "split": str, "status": str},
+        keep_default_na=False,
+        na_values={c: [""] for c in metric_names(tuple(GROUPS))},
+    )
+    return list(df.to_dict("records"))
+
+
+def write_table(folder: Path, rows: list[dict[str, Any]]) -> None:
+    """``folder/scenes.csv``, atomically, every float exact on reading back."""
+    with atomic_path(folder / "scenes.csv") as tmp:
+        pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.17g")
+
+
+def summary(table: pd.DataFrame, rec: Any, n: int) -> dict[str, Any]:
+    """``summary.json`` of a run (``rec``: its :class:`~.record.RunRecord`) over ``n`` scenes."""
+    records = table.to_dict("records")
+    names = [rec.metrics["version"], *(rec.metrics.get("groups") or {})]
+    groups = [GROUPS[g] for g in names if g in GROUPS]
+    metrics: dict[str, float] = {}
+    higher: dict[str, bool] = {}
+    for g in groups:
+        metrics.update(g.aggregate(records))
+        higher.update({m.name: m.higher_is_better for m in g.metrics})
+    return {
+        "method": rec.method.name,
+        "method_version": rec.method.version,
+        "suite": rec.suite.name,
+        "suite_sha256": rec.suite.sha256,
+        "split": rec.suite.split,
+        "metrics_version": rec.metrics["version"],
+        "metrics_signature": rec.metrics["signature"],
+        "n_scenes": n,
+        "n_failed": int((table["status"] != "ok").sum()),
+        **metrics,
+        "time_per_scene_s": float(table["time_s"].mean()),
+        "time_per_mpx_s": float(table["time_s"].sum() / table["mpx"].sum()),
+        "metric_groups": names,
+        "higher_is_better": higher,
+    }
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """A plain-text table of a summary."""
+    lines = [
+        f"{summary['method']} on {summary['suite']} [{summary['split']}], {summary['n_scenes']} scenes "
+        f"({summary['n_failed']} failed), metrics {summary['metrics_version']}"
+        + (" (partial)" if summary.get("partial") else ""),
+        f"{'metric':<18} {'value':>9}  better",
+    ]
+    groups = summary.get("metric_groups") or [summary["metrics_version"]]
+    for g in groups:
+        for m in GROUPS[g].metrics if g in GROUPS else ():
+            v = summary[m.name]
+            lines.append(f"{m.name:<18} {v:>9.4f}  {'higher' if m.higher_is_better else 'lower'}")
+    lines.append(f"{'time_per_scene_s':<18} {summary['time_per_scene_s']:>9.4f}  lower")
+    lines.append(f"{'time_per_mpx_s':<18} {summary['time_per_mpx_s']:>9.4f}  lower")
+    return "\n".join(lines)

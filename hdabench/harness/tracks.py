@@ -1,0 +1,98 @@
+"""The registry of tracks: what a method is given, and what it is scored with.
+
+========== ============================================= =====================
+track      the method's input                            metric groups
+========== ============================================= =====================
+``2d``     the nadir image                               ``hda-v1``
+``sequence`` descent frames with navigation poses          ``hda-v1``, ``recon-v1``
+``lidar``  a noisy DEM seen by a lidar profile           ``hda-v1``
+========== ============================================= =====================
+
+On the ``lidar`` track the lidar DEM is simulated from the truth DEM in the main process
+(:mod:`hdabench.lidar.simulate`), seeded by the scene and profile; the method never gets the
+truth DEM. A new track is one :class:`Track` here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hdabench.lidar.profile import LidarProfile, get_lidar
+from hdabench.lidar.simulate import scene_seed, simulate_dem
+from hdabench.model.scene import Scene, SceneInput
+from hdabench.util.constants import DEFAULT_LIDAR
+from hdabench.util.errors import InputError
+
+
+@dataclass(frozen=True)
+class Track:
+    """A track (module docstring): its name, the metric groups it scores, whether a method
+    gets the descent frames, whether it gets a lidar DEM."""
+
+    name: str
+    groups: tuple[str, ...]
+    frames: bool = False
+    lidar: bool = False
+
+    def check_suite(self, suite_name: str, suite_meta: dict[str, Any]) -> None:
+        """Refuse a suite this track cannot run on."""
+        if self.frames and not suite_meta.get("frames"):
+            raise InputError(
+                f"suite {suite_name} has no descent frames; the {self.name} track needs a sequence suite "
+                "(hdabench build synth-moon-descent-v1, or hdabench ingest DEM --frames DIR --poses DIR)"
+            )
+
+    def method_input(
+        self, scene: Scene, needs_truth: bool, profile: LidarProfile | None
+    ) -> Scene | SceneInput:
+        """What the method is handed: the whole scene (the oracle), or the scene's input for
+        this track, with the lidar DEM on a lidar track."""
+        if needs_truth:
+            return scene
+        if self.lidar and profile is not None:
+            rng = np.random.default_rng(scene_seed(scene.id, profile))
+            dem = simulate_dem(scene.truth.dem_m, scene.gsd_m, profile, scene.sun.azimuth_deg, rng)
+            return dataclasses.replace(scene.input, lidar_dem_m=dem)
+        return scene.input
+
+    def folder(self, run: str, lidar: str | None = DEFAULT_LIDAR) -> str:
+        """A run's folder under its method's: the run name, then ``-TRACK`` off the 2d track,
+        then ``-PROFILE`` for a lidar profile other than the default (so runs of one method
+        with two lidars never meet in one folder)."""
+        if self.name == "2d":
+            return run
+        if self.lidar and lidar not in (None, DEFAULT_LIDAR):
+            return f"{run}-{self.name}-{lidar}"
+        return f"{run}-{self.name}"
+
+
+TRACKS: dict[str, Track] = {
+    t.name: t
+    for t in (
+        Track("2d", ("hda-v1",)),
+        Track("sequence", ("hda-v1", "recon-v1"), frames=True),
+        Track("lidar", ("hda-v1",), lidar=True),
+    )
+}
+
+
+def get_track(name: str) -> Track:
+    """A registered track, or a clear error naming the available ones."""
+    if name not in TRACKS:
+        raise InputError(f"track {name!r} is not available yet (available: {', '.join(TRACKS)})")
+    return TRACKS[name]
+
+
+def lidar_record(name: str) -> dict[str, Any]:
+    """What ``run.json`` records of a lidar profile: its model's version and its values."""
+    prof = get_lidar(name)
+    return {"version": prof.version, **prof.to_dict()}
+
+
+def run_folder_name(run: str, track: str, lidar: str | None = DEFAULT_LIDAR) -> str:
+    """:meth:`Track.folder` of the track named ``track``."""
+    return get_track(track).folder(run, lidar)

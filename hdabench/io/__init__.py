@@ -1,0 +1,1 @@
+"""Formats on disk: scene folders, COLMAP text, the suite manifest."""

@@ -1,0 +1,1 @@
+"""Lidar sensors: profiles, the parallel and perspective models, one simulate()."""

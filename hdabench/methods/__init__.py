@@ -1,0 +1,1 @@
+"""What a method author imports: the method contract, site helpers, the registry."""

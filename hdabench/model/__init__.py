@@ -1,0 +1,1 @@
+"""What flows: Scene, SceneInput, Detection, lander profiles, CRS and bodies."""

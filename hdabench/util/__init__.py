@@ -1,0 +1,1 @@
+"""Ground floor: errors, atomic writes, paths, TOML, hashing, GeoTIFF writing, signals."""

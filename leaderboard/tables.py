@@ -1,0 +1,383 @@
+"""Leaderboard tables from result folders (``hdabench leaderboard``).
+
+Every ``summary.json`` found under the given paths is one row, read with the ``run.json``
+beside it. Rows are ranked together only when they were scored on the same thing: the
+same suite (for a suite built from a definition, the definition: its name, which names
+another ``--seed`` or ``--frames``, and generator version; for an ingest or a sweep
+variant, its content sha256, since two ingests of one product at other resolutions share
+a name), split, track (and lidar profile), metrics version and signature, and truth
+definition. The suite's bits are checked as integrity: a row scored on a build whose
+sha256 differs from its group's (the same definition built on another CPU or software
+stack) is flagged, with how far the layers differ where both folders are here. Groups come
+in track order, the primary track ``2d`` first. Within a group,
+complete runs are ranked by ``p_safe_top1`` (higher is better), then ``false_safe_rate``
+(lower is better); partial runs (``--limit``, or interrupted) are listed apart, unranked.
+
+Columns, their direction and their order come from the metric definitions
+(:data:`hdabench.metrics.hda_v1.METRICS`, and ``recon-v1`` where a group has it): the
+primary metric first, then the safety-critical one, then the rest in definition order,
+then the times. Each row names its method, run, version and the parameters that differ
+from the method's defaults. CSV is written with the ``csv`` module at full precision.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hdabench.metrics import hda_v1, recon_v1
+from hdabench.util.errors import InputError
+
+PRIMARY = "p_safe_top1"
+SAFETY = "false_safe_rate"
+TIMES = (hda_v1.MetricDef("time_per_scene_s", False, float("nan"), "s"),
+         hda_v1.MetricDef("time_per_mpx_s", False, float("nan"), "s"))  # fmt: skip
+
+
+def _ordered(defs: tuple[hda_v1.MetricDef, ...]) -> list[hda_v1.MetricDef]:
+    first = [d for name in (PRIMARY, SAFETY) for d in defs if d.name == name]
+    return first + [d for d in defs if d not in first]
+
+
+def collect(paths: list[str | Path]) -> list[dict[str, Any]]:
+    """All run summaries under ``paths`` (folders searched recursively, or summary files),
+    each with its run.json under ``_run`` (empty when there is none) and folder ``_path``."""
+    out = []
+    for p in map(Path, paths):
+        if not p.exists():
+            raise InputError(f"{p}: no such results folder or file")
+        files = [p] if p.is_file() else sorted(p.rglob("summary.json"))
+        for f in files:
+            s = _read_json(f)
+            run_json = f.parent / "run.json"
+            s["_run"] = _read_json(run_json) if run_json.exists() else {}
+            s["_path"] = str(f.parent)
+            out.append(s)
+    if not out:
+        raise InputError(f"no summary.json under {', '.join(map(str, paths))}; run hdabench eval first")
+    return out
+
+
+def _read_json(f: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(f.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise InputError(f"{f}: not valid JSON ({err})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{f}: not a JSON object")
+    return data
+
+
+@dataclass(frozen=True)
+class GroupKey:
+    """What makes results comparable (module docstring)."""
+
+    suite: str
+    suite_identity: str  # a built suite's definition (name, generator version), else its sha256
+    split: str
+    track: str
+    metrics_version: str
+    metrics_signature: str
+    truth_definition: str
+    suite_seed: str
+
+    def title(self, suite_sha256: str = "") -> str:
+        seed = f", seed {self.suite_seed}" if self.suite_seed else ""
+        what = f"suite sha256 {suite_sha256[:12]}" if suite_sha256 else "suite"
+        defined = f"{self.suite_identity}, " if not _is_sha256(self.suite_identity) else ""
+        return (
+            f"{self.suite} [{self.split}], {self.track} track, metrics {self.metrics_version}, "
+            f"truth {self.truth_definition or '?'} ({defined}{what}{seed})"
+        )
+
+
+def _is_sha256(text: str) -> bool:
+    return len(text) == 64 and all(c in "0123456789abcdef" for c in text)
+
+
+def suite_sha256(r: dict[str, Any]) -> str:
+    """The sha256 of the suite a row was scored on."""
+    run = r.get("_run", {})
+    return str(r.get("suite_sha256") or run.get("suite", {}).get("sha256") or "?")
+
+
+def suite_identity(r: dict[str, Any]) -> str:
+    """What a row's suite *is*: for a suite built from a definition (``hdabench build``; its
+    name is the definition's, with ``-seedS`` / ``-framesN`` for other draws), that
+    definition and the generator version, so a build whose bits differ on another CPU or
+    software stack is ranked with it and flagged (:func:`bits_differ`); for an ingest or a
+    sweep variant, whose options are not in its name, the content sha256."""
+    from hdabench.datasets.suites import SUITES
+
+    s = r.get("_run", {}).get("suite") or {}
+    name = str(r.get("suite") or s.get("name") or "?")
+    base = str(s.get("built_from") or re.sub(r"(-seed-?\d+|-frames\d+)+$", "", name))
+    generator = s.get("generator")
+    built = base in SUITES and generator in (None, "hdabench.synth")
+    version = s.get("generator_version")
+    return f"{name}, generator {version or '?'}" if built else suite_sha256(r)
+
+
+def _key(r: dict[str, Any]) -> GroupKey:
+    run = r.get("_run", {})
+    track = str(run.get("track") or "2d")
+    lidar = (run.get("lidar") or {}).get("name")
+    seed = (run.get("seeds") or {}).get("suite")
+    return GroupKey(
+        str(r.get("suite", "?")),
+        suite_identity(r),
+        str(r.get("split", "?")),
+        f"{track} ({lidar})" if lidar else track,
+        str(r.get("metrics_version", "?")),
+        str(r.get("metrics_signature") or run.get("metrics", {}).get("signature") or "?"),
+        str(run.get("truth_definition") or ""),
+        "" if seed is None else str(seed),
+    )
+
+
+def group_sha256(g: list[dict[str, Any]]) -> str:
+    """The suite sha256 most of a group's complete rows were scored on (ties: the best row's)."""
+    shas = [suite_sha256(r) for r in g if not is_partial(r)] or [suite_sha256(r) for r in g]
+    return max(dict.fromkeys(shas), key=shas.count)
+
+
+def bits_differ(r: dict[str, Any], g: list[dict[str, Any]]) -> bool:
+    """A row scored on other bits of its group's suite definition than the group's."""
+    return suite_sha256(r) != group_sha256(g)
+
+
+def bits_note(g: list[dict[str, Any]]) -> str:
+    """A line per row whose suite bits differ from its group's, saying how far its layers
+    differ where both suite folders are here (:func:`hdabench.datasets.verify.layer_differences`)."""
+    from hdabench.datasets.verify import layer_differences
+
+    ref = group_sha256(g)
+    folder_of = {suite_sha256(r): (r.get("_run", {}).get("suite") or {}).get("folder") for r in g}
+    lines = []
+    for r in g:
+        if not bits_differ(r, g):
+            continue
+        a, b = folder_of.get(ref), folder_of.get(suite_sha256(r))
+        layers = layer_differences(Path(a), Path(b)) if a and b and a != b else None
+        how = (
+            "layers that differ: " + ", ".join(f"{k} ({v})" for k, v in layers.items())
+            if layers
+            else "the layers could not be compared here (both suite folders are needed)"
+        )
+        lines.append(
+            f"{BITS_MARK} {r.get('method')} / {Path(r['_path']).name}: scored on suite sha256 "
+            f"{suite_sha256(r)[:12]}, not the group's {ref[:12]}: the same definition built with "
+            f"other bits (another CPU or software stack); {how}"
+        )
+    return "\n".join(lines)
+
+
+BITS_MARK = "⚠"
+
+
+def is_partial(r: dict[str, Any]) -> bool:
+    """A run of part of its split (``--limit``), or one that did not finish."""
+    run = r.get("_run", {})
+    return bool(r.get("partial")) or bool(run.get("partial")) or run.get("complete") is False
+
+
+_DEFAULTS: dict[str, dict[str, Any] | None] = {}
+
+
+def _defaults(spec: str) -> dict[str, Any] | None:
+    """The parameters a method records when created with none (None if it cannot be loaded)."""
+    if spec not in _DEFAULTS:
+        from hdabench.methods.registry import load_method
+
+        try:
+            _DEFAULTS[spec] = dict(load_method(spec).params)
+        except Exception:  # a method file that moved, a package not installed here
+            _DEFAULTS[spec] = None
+    return _DEFAULTS[spec]
+
+
+def changed_params(r: dict[str, Any]) -> dict[str, Any]:
+    """The run's parameters that differ from its method's defaults (all of them when the
+    defaults are unknown)."""
+    method = r.get("_run", {}).get("method", {})
+    params = dict(method.get("params") or {})
+    spec = method.get("spec")
+    base = _defaults(str(spec)) if spec else None
+    if base is None:
+        return params
+    return {k: v for k, v in params.items() if k not in base or base[k] != v}
+
+
+TRACK_ORDER = ("2d", "sequence", "lidar")  # the primary track first
+SPLIT_ORDER = ("test", "val", "train", "all")
+
+
+def _group_order(key: GroupKey) -> tuple[str, int, int, str]:
+    track = key.track.split(" ")[0]
+    return (
+        key.suite,
+        TRACK_ORDER.index(track) if track in TRACK_ORDER else len(TRACK_ORDER),
+        SPLIT_ORDER.index(key.split) if key.split in SPLIT_ORDER else len(SPLIT_ORDER),
+        key.track,
+    )
+
+
+def _groups(rows: list[dict[str, Any]]) -> dict[GroupKey, list[dict[str, Any]]]:
+    """Rows by group, the groups of a suite in track order (2d first), then split order."""
+    groups: dict[GroupKey, list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(_key(r), []).append(r)
+    for g in groups.values():
+        g.sort(key=lambda r: (is_partial(r), -_num(r, PRIMARY, 0.0), _num(r, SAFETY, 1.0)))
+    return dict(sorted(groups.items(), key=lambda kv: _group_order(kv[0])))
+
+
+def _num(r: dict[str, Any], key: str, default: float) -> float:
+    v = r.get(key)
+    return float(v) if isinstance(v, int | float) else default
+
+
+def _metrics_of(g: list[dict[str, Any]]) -> list[hda_v1.MetricDef]:
+    defs = list(hda_v1.METRICS)
+    if any(recon_v1.VERSION in r.get("metric_groups", ()) for r in g):
+        defs += list(recon_v1.METRICS)
+    return _ordered(tuple(defs)) + list(TIMES)
+
+
+def _label(d: hda_v1.MetricDef) -> str:
+    return f"{d.name} {'↑' if d.higher_is_better else '↓'}"
+
+
+def _fmt(v: Any, d: hda_v1.MetricDef) -> str:
+    if not isinstance(v, int | float):
+        return ""
+    return f"{v:.2f}" if d.unit == "m" and not d.name.startswith("dem_") else f"{v:.3f}"
+
+
+def _params_text(r: dict[str, Any], limit: int = 80) -> str:
+    text = ", ".join(f"{k}={json.dumps(v)}" for k, v in sorted(changed_params(r).items()))
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _info_cells(r: dict[str, Any], rank: str, flag: bool = False) -> list[str]:
+    return [
+        rank,
+        str(r.get("method", "?")),
+        Path(r["_path"]).name + (f" {BITS_MARK}" if flag else ""),
+        str(r.get("method_version", "")),
+        _params_text(r) or "defaults",
+        str(r.get("n_scenes", "")),
+        str(r.get("n_failed", "")),
+    ]
+
+
+INFO_HEAD = ["rank", "method", "run", "version", "parameters", "scenes", "failed"]
+
+
+def _table_rows(g: list[dict[str, Any]], defs: list[hda_v1.MetricDef]) -> list[list[str]]:
+    rows, rank = [], 0
+    for r in g:
+        if is_partial(r):
+            label = "partial"
+        else:
+            rank += 1
+            label = str(rank)
+        rows.append(_info_cells(r, label, bits_differ(r, g)) + [_fmt(r.get(d.name), d) for d in defs])
+    return rows
+
+
+def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    names = [d.name for d in _ordered(tuple(hda_v1.METRICS) + tuple(recon_v1.METRICS))] + [
+        d.name for d in TIMES
+    ]
+    w.writerow(
+        [
+            "suite",
+            "suite_sha256",
+            "split",
+            "track",
+            "metrics_version",
+            "metrics_signature",
+            "truth_definition",
+            "suite_seed",
+            "rank",
+            "partial",
+            "method",
+            "run",
+            "method_version",
+            "params_changed",
+            "n_scenes",
+            "n_failed",
+            *names,
+            "path",
+            "suite_bits_match_group",
+        ]
+    )
+    for key, g in groups.items():
+        rank = 0
+        for r in g:
+            part = is_partial(r)
+            rank += 0 if part else 1
+            w.writerow(
+                [
+                    key.suite,
+                    suite_sha256(r),
+                    key.split,
+                    key.track,
+                    key.metrics_version,
+                    key.metrics_signature,
+                    key.truth_definition,
+                    key.suite_seed,
+                    "" if part else rank,
+                    part,
+                    r.get("method"),
+                    Path(r["_path"]).name,
+                    r.get("method_version"),
+                    json.dumps(changed_params(r), sort_keys=True),
+                    r.get("n_scenes"),
+                    r.get("n_failed"),
+                    *[repr(float(r[n])) if isinstance(r.get(n), int | float) else "" for n in names],
+                    r["_path"],
+                    not bits_differ(r, g),
+                ]
+            )
+    return buf.getvalue()
+
+
+def render(
+    rows: list[dict[str, Any]], fmt: str = "md", out: str | Path | None = None, gallery: str | None = None
+) -> str:
+    """The leaderboard as Markdown, HTML (one self-contained page, :mod:`.html`; links relative
+    to ``out``, a gallery of method ``gallery``) or CSV text."""
+    if fmt not in ("md", "html", "csv"):
+        raise InputError(f"unknown leaderboard format {fmt!r}; use md, html or csv")
+    if fmt == "html":
+        from hdabench.leaderboard.html import render_html
+
+        return render_html(rows, out, gallery)
+    groups = _groups(rows)
+    if fmt == "csv":
+        return _csv(groups)
+    parts = []
+    for key, g in groups.items():
+        defs = _metrics_of(g)
+        head = INFO_HEAD + [_label(d) for d in defs]
+        body = _table_rows(g, defs)
+        note = "partial runs (a subset of the split) are listed last and not ranked"
+        parts.append(f"### {key.title(group_sha256(g))}\n")
+        parts.append("| " + " | ".join(head) + " |")
+        parts.append("|---:|" + "|".join("---" for _ in head[1:]) + "|")
+        parts += ["| " + " | ".join(b) + " |" for b in body]
+        if any(is_partial(r) for r in g):
+            parts.append(f"\n_{note}_")
+        if any(bits_differ(r, g) for r in g):
+            parts.append("\n" + "\n".join(f"_{line}_" for line in bits_note(g).splitlines()))
+        parts.append("")
+    return "\n".join(parts) + "\n"
