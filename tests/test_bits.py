@@ -73,7 +73,7 @@ GENERATOR = [
     *sorted((ROOT / "hdabench" / "synth").glob("*.py")),
     *sorted((ROOT / "hdabench" / "render").glob("*.py")),
     *(ROOT / "hdabench" / "truth" / f for f in ("compute.py", "footprint.py", "kernels.py")),
-    ROOT / "loaders" / "ingest_tiles.py",
+    ROOT / "loaders" / "ingest_scenes.py",
 ]
 DISPATCHED = re.compile(
     r"\bnp\.(exp|exp2|expm1|log|log2|log10|log1p|power|float_power|sin|cos|tan|arcsin|arccos|arctan|arctan2"

@@ -110,7 +110,7 @@ def test_the_reproduce_command_runs_where_the_reader_is() -> None:
     is written so that ``--param`` reads it back as the same value through a shell."""
     import shlex
 
-    from hdabench.cli import _parse_params
+    from hdabench.cli.common import parse_params as _parse_params
     from hdabench.leaderboard.html import _command
 
     params = {"branches": "2d+3d", "seed": 4, "label": "3", "note": "two words"}
