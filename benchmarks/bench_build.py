@@ -14,7 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from hdabench.datasets.suites import build_suite, cpu_workers
+from hdabench.datasets.build import build_suite
+from hdabench.exec.procs import cpu_count as cpu_workers
 
 GOAL_S = 180.0
 

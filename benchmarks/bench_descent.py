@@ -18,7 +18,7 @@ import os
 import time
 
 import hdabench.render.perspective as perspective
-from hdabench.datasets.suites import get_suite
+from hdabench.datasets.catalog import get_suite
 from hdabench.synth.descent import generate_descent_scene
 
 

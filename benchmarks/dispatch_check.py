@@ -30,9 +30,11 @@ from pathlib import Path
 BUILD = """
 import sys
 {pre}
-from hdabench.datasets.suites import build_suite
-from hdabench.datasets.suites import MOON_CLASSES
-build_suite(sys.argv[1], sys.argv[2], workers=1, log=lambda m: None{override})
+from dataclasses import replace
+from hdabench.datasets.build import build_definition
+from hdabench.datasets.catalog import get_suite
+from hdabench.synth.classes import MOON_CLASSES
+build_definition(replace(get_suite(sys.argv[1]){override}), sys.argv[2], workers=1, log=lambda m: None)
 """
 
 

@@ -112,7 +112,7 @@ def suite_identity(r: dict[str, Any]) -> str:
     definition and the generator version, so a build whose bits differ on another CPU or
     software stack is ranked with it and flagged (:func:`bits_differ`); for an ingest or a
     sweep variant, whose options are not in its name, the content sha256."""
-    from hdabench.datasets.suites import SUITES
+    from hdabench.datasets.catalog import SUITES
 
     s = r.get("_run", {}).get("suite") or {}
     name = str(r.get("suite") or s.get("name") or "?")
@@ -351,22 +351,10 @@ def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
     return buf.getvalue()
 
 
-def render(
-    rows: list[dict[str, Any]], fmt: str = "md", out: str | Path | None = None, gallery: str | None = None
-) -> str:
-    """The leaderboard as Markdown, HTML (one self-contained page, :mod:`.html`; links relative
-    to ``out``, a gallery of method ``gallery``) or CSV text."""
-    if fmt not in ("md", "html", "csv"):
-        raise InputError(f"unknown leaderboard format {fmt!r}; use md, html or csv")
-    if fmt == "html":
-        from hdabench.leaderboard.html import render_html
-
-        return render_html(rows, out, gallery)
-    groups = _groups(rows)
-    if fmt == "csv":
-        return _csv(groups)
+def render_md(rows: list[dict[str, Any]]) -> str:
+    """The leaderboard as Markdown: one table per group of comparable runs."""
     parts = []
-    for key, g in groups.items():
+    for key, g in _groups(rows).items():
         defs = _metrics_of(g)
         head = INFO_HEAD + [_label(d) for d in defs]
         body = _table_rows(g, defs)
@@ -381,3 +369,8 @@ def render(
             parts.append("\n" + "\n".join(f"_{line}_" for line in bits_note(g).splitlines()))
         parts.append("")
     return "\n".join(parts) + "\n"
+
+
+def render_csv(rows: list[dict[str, Any]]) -> str:
+    """The leaderboard as CSV: one line per run, its group's columns first."""
+    return _csv(_groups(rows))

@@ -21,18 +21,10 @@ import numpy as np
 from numpy.typing import NDArray
 from rasterio.windows import Window
 
-from hdabench.loaders.grid import (
-    DISTORTION_TOL,
-    Grid,
-    Region,
-    bbox_region,
-    bbox_regions,
-    full_region,
-    product_grid,
-    scale_distortion,
-)
+from hdabench.loaders.grid import DISTORTION_TOL, Grid, Region, full_region, product_grid, scale_distortion
 from hdabench.loaders.product import ProductInfo, open_product, read_physical
 from hdabench.loaders.quirks import Physical
+from hdabench.loaders.regions import bbox_region, bbox_regions
 from hdabench.util.errors import InputError
 
 

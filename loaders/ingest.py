@@ -16,13 +16,11 @@ geometry when the label has it, else the ``--sun-*`` options. Provenance records
 product ids, the sha256 of every source file, the window and the tile's centre
 latitude/longitude. The folder gets a ``suite.json`` like a built suite, so
 ``hdabench eval METHOD --suite DIR`` runs on it. The tiles' scenes are made here, on a
-local process pool or on a Dask cluster (:mod:`.ingest_tiles`), with the same result.
+local process pool or on a Dask cluster (:mod:`.ingest_scenes`), with the same result.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import json
 import re
 from collections.abc import Callable
@@ -34,19 +32,18 @@ import numpy as np
 import rasterio
 
 from hdabench import __version__
-from hdabench.datasets.suites import TERRAIN_CLASSES
 from hdabench.exec.procs import FolderLock, resolve_workers
 from hdabench.io.manifest import FORMAT, SuiteManifest
 from hdabench.io.scene_io import sha256_file
 from hdabench.loaders.dem import open_dem
-from hdabench.loaders.grid import (
-    DISTORTION_TOL,
-    Grid,
-    Region,
-    TileSpec,
-    grid_tiles,
-    true_spacing,
-    warp_tiles,
+from hdabench.loaders.grid import TileSpec
+from hdabench.loaders.ingest_plan import (
+    IngestOptions,
+    ProductPlan,
+    plan_product,
+    source_files,
+    sun_of,
+    terrain_class,
 )
 from hdabench.loaders.ingest_scenes import (
     CACHE_MB,
@@ -60,13 +57,9 @@ from hdabench.loaders.ingest_scenes import (
     suite_entry,
 )
 from hdabench.loaders.ortho import Ortho, open_ortho
-from hdabench.loaders.product import ProductInfo
-from hdabench.loaders.sequence import Sequence, read_sequence
-from hdabench.model.landers import LanderProfile, get_lander
-from hdabench.render.nadir import RENDERER_VERSION
-from hdabench.synth.terrain import TerrainClass
-from hdabench.truth.compute import footprint_grid
-from hdabench.util.errors import InputError, did_you_mean
+from hdabench.loaders.sequence import read_sequence
+from hdabench.model.landers import get_lander
+from hdabench.util.errors import InputError
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
@@ -78,53 +71,6 @@ class IngestReport:
     folder: Path
     scenes: list[str]
     skipped_nodata: int
-
-
-def terrain_class(name: str) -> TerrainClass:
-    """A synthetic terrain class by name (those of synth-moon-v1, and the Mars classes)."""
-    by_name = {tc.name: tc for tc in TERRAIN_CLASSES}
-    if name not in by_name:
-        raise InputError(f"unknown terrain class {name!r} for --augment{did_you_mean(name, list(by_name))}")
-    return by_name[name]
-
-
-@dataclass(frozen=True)
-class IngestOptions:
-    """Everything but the products that decides an ingest's scenes (see :func:`ingest`)."""
-
-    image: str | None
-    gsd_m: float | None
-    tile: int
-    overlap: int
-    lander: LanderProfile
-    definition: str
-    sun_elevation_deg: float | None
-    sun_azimuth_deg: float | None
-    max_nodata: float
-    target_gsd_m: float | None
-    terrain: TerrainClass | None
-    seed: int
-    bbox: tuple[float, float, float, float] | None
-    sequence: Sequence | None = None
-    body: str | None = None  # --body; None: the product's CRS or label says
-    image_band: str | None = None  # --image-band; None: the only band, or luminance of RGB(A)
-
-    def key(
-        self, sources: dict[str, str], n_product: int, sun: tuple[float, float], image_sha: str | None
-    ) -> str:
-        """What makes a product's scenes: a rerun with the same key finds them done."""
-        return hashlib.sha256(json.dumps({
-            "version": __version__, "renderer": RENDERER_VERSION, "sources": sources,
-            "lander": self.lander.to_dict(),
-            "definition": self.definition, "tile": self.tile, "overlap": self.overlap,
-            "target_gsd_m": self.target_gsd_m, "gsd_m": self.gsd_m, "seed": self.seed,
-            "augment": self.terrain.name if self.terrain else None, "n_product": n_product, "sun": sun,
-            "image": image_sha, "max_nodata": self.max_nodata,
-            "bbox": list(self.bbox) if self.bbox else None,
-            **({"sequence": self.sequence.key()} if self.sequence is not None else {}),
-            **({"body": self.body} if self.body is not None else {}),
-            **({"image_band": self.image_band} if self.image_band is not None else {}),
-        }, sort_keys=True).encode()).hexdigest()  # fmt: skip
 
 
 def ingest(
@@ -164,7 +110,7 @@ def ingest(
 
     ``workers`` processes make the tiles' scenes (0: all CPUs), or the Dask cluster at
     ``scheduler`` does, whose workers must see the products and ``out`` at the same paths;
-    the scenes are the same either way (:mod:`.ingest_tiles`). ``body`` (moon, mars or
+    the scenes are the same either way (:mod:`.ingest_scenes`). ``body`` (moon, mars or
     earth) is the body the products are on; by default their CRS's ellipsoid (or IAU code)
     or label says, and a product that says another body is refused. ``image_band`` picks
     the band(s) of a multi-band ``image`` (:func:`~hdabench.loaders.grid.image_bands`)."""
@@ -241,7 +187,7 @@ def _ingest(
             raise InputError(f"{folder} holds a built suite ({meta.get('name')}); choose another --out")
     # every product is opened and planned before anything is written: a bad one fails the
     # ingest with its own message and leaves the folder as it was
-    plans = [_plan(p, opts) for p in products]
+    plans = [plan_product(p, opts) for p in products]
     for plan in plans:
         if opts.target_gsd_m is not None and plan.source_gsd / opts.target_gsd_m > 10:
             log(
@@ -261,7 +207,7 @@ def _ingest(
 
 
 def _write_suite(
-    products: list[str], folder: Path, plans: list[_Plan], opts: IngestOptions, ortho: Ortho | None,
+    products: list[str], folder: Path, plans: list[ProductPlan], opts: IngestOptions, ortho: Ortho | None,
     log: Callable[[str], None], naming: _Naming, run: _Run,
 ) -> IngestReport:  # fmt: skip
     """Write every product's scenes and the suite.json (all checks done)."""
@@ -330,24 +276,26 @@ def _write_suite(
 
 
 def _product_scenes(
-    plan: _Plan, n_product: int, stem: str, opts: IngestOptions, ortho: Ortho | None,
+    plan: ProductPlan, n_product: int, stem: str, opts: IngestOptions, ortho: Ortho | None,
     image_sha: str | None, scenes_dir: Path, log: Callable[[str], None], run: _Run,
 ) -> tuple[list[dict[str, Any]], int, int, int]:  # fmt: skip
-    """Write the scenes of one product (:mod:`.ingest_tiles`); returns their suite entries in
+    """Write the scenes of one product (:mod:`.ingest_scenes`); returns their suite entries in
     tile order and the counts of no-data tiles skipped, of scenes an earlier run had already
     made, and of the craters and rocks ``--augment`` added to them."""
     with open_dem(plan.product, opts.gsd_m, kind=None, body=opts.body) as source:
         image_info = ortho.info if ortho is not None else None
-        elev, az, sun_source = _sun(source.info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
+        elev, az, sun_source = sun_of(source.info, image_info, opts.sun_elevation_deg, opts.sun_azimuth_deg)
         defaults = [f"{what} {v:g} deg" for what, v in (("elevation", elev), ("azimuth", az))
                     if sun_source[what] == "default"]  # fmt: skip
         if defaults:
             log(f"{plan.product}: no sun geometry in the label(s); using the default sun "
                 f"{', '.join(defaults)} (set --sun-elevation / --sun-azimuth)")  # fmt: skip
         if ortho is None:
-            log(f"{plan.product}: the image is rendered from the DEM on the {plan.grid.body} with "
-                f"{photometry_of(plan.grid.body)} photometry, sun elevation {elev:g} deg, azimuth {az:g} deg")
-        hashes = {Path(f).name: sha256_file(Path(f)) for f in _source_files(source.src, plan.product)}
+            log(
+                f"{plan.product}: the image is rendered from the DEM on the {plan.grid.body} with "
+                f"{photometry_of(plan.grid.body)} photometry, sun elevation {elev:g} deg, azimuth {az:g} deg"
+            )
+        hashes = {Path(f).name: sha256_file(Path(f)) for f in source_files(source.src, plan.product)}
         work = ProductWork(
             plan, n_product, stem, opts, opts.key(hashes, n_product, (elev, az), image_sha), hashes,
             (elev, az), sun_source, tuple(s for s in (source.info.product_id, Path(plan.product).name) if s),
@@ -370,26 +318,6 @@ def _product_scenes(
     return entries, count["nodata"], count["done"], sum(r[3] for r in results.values())
 
 
-def _sun(
-    dem: ProductInfo, image: ProductInfo | None, elevation_deg: float | None, azimuth_deg: float | None
-) -> tuple[float, float, dict[str, str]]:
-    """Sun elevation and azimuth (deg from north) and where each came from: the options,
-    else the ortho image's label (the image shows that illumination, so its shadows must be
-    the truth's), else the DEM's label, else 10 deg elevation from the west."""
-    elev_from = az_from = "default"
-    elev, az = 10.0, 270.0
-    for name, info in (("dem label", dem), ("image label", image)):
-        if info is not None and info.incidence_deg is not None:
-            elev, elev_from = 90.0 - info.incidence_deg, name
-        if info is not None and info.sun_azimuth_deg is not None:
-            az, az_from = info.sun_azimuth_deg, name
-    if elevation_deg is not None:
-        elev, elev_from = elevation_deg, "option"
-    if azimuth_deg is not None:
-        az, az_from = azimuth_deg, "option"
-    return elev, az, {"elevation": elev_from, "azimuth": az_from}
-
-
 def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> tuple[dict[str, Any], int] | None:
     """The entry of a scene an earlier run of the same ingest finished and the number of
     craters and rocks it was augmented with, else None (a scene is written atomically, so
@@ -406,60 +334,3 @@ def _done_entry(d: Path, key: str, spec: TileSpec, elev: float) -> tuple[dict[st
         return suite_entry(d, "real", elev), 0
     n = int(aug.get("n_craters", 0)) + int(aug.get("n_rocks", 0))
     return suite_entry(d, f"real+{aug['terrain_class']}", elev), n
-
-
-def _source_files(src: Any, product: str | Path) -> list[str]:
-    """The files GDAL reads for a product (label and data), else the product itself."""
-    files = [f for f in (getattr(src, "files", None) or []) if Path(f).is_file()]
-    return files or [str(product)]
-
-
-@dataclass(frozen=True)
-class _Plan:
-    """How one product is tiled."""
-
-    product: str
-    grid: Grid
-    mode: str
-    out_gsd: float
-    source_gsd: float  # true ground spacing of the source posts (m)
-    tiles: list[TileSpec]
-
-
-def _plan(product: str, opts: IngestOptions) -> _Plan:
-    """Open a product, check it is a DEM fit for the options, and lay its tiles (nothing is
-    read but the label)."""
-    with open_dem(product, opts.gsd_m, opts.bbox, split_at_seam=True, body=opts.body) as dem:
-        src, grid = dem.src, dem.grid
-        regions: list[Region | None] = list(dem.regions) if opts.bbox else [None]
-        warp = dem.scale_error > DISTORTION_TOL  # over the region used: a --bbox near the standard
-        # parallel of a global map stays on its own grid
-        source_gsd = true_spacing(src, grid, regions[0]) if warp else grid.gsd_m
-        out_gsd = opts.target_gsd_m or source_gsd
-        if opts.terrain is not None and opts.terrain.craters.body != grid.body:
-            same = [tc.name for tc in TERRAIN_CLASSES if tc.craters.body == grid.body]
-            raise InputError(
-                f"{product}: terrain class {opts.terrain.name!r} is for the {opts.terrain.craters.body}, "
-                f"the product is on {grid.body}; "
-                + (f"choose one of {', '.join(same)}" if same else f"no terrain class is for the {grid.body}")
-            )
-        if opts.terrain is not None and out_gsd > source_gsd:
-            raise InputError(
-                f"{product}: --augment needs --target-gsd finer than the DEM's {source_gsd:g} m posts"
-            )
-        try:
-            footprint_grid(opts.lander, out_gsd)
-        except InputError as err:
-            raise InputError(f"{product}: {err} (use --target-gsd)") from None
-        mode = "warp" if warp else "native" if out_gsd == grid.gsd_m else "resample"
-        lay = warp_tiles if warp else grid_tiles
-        tiles: list[TileSpec] = []
-        for region in regions:  # a box split at a global map's seam: its two parts
-            part = lay(src, grid, out_gsd, opts.tile, opts.overlap, region)
-            taken = {(t.row, t.col) for t in tiles}
-            if any((t.row, t.col) in taken for t in part):
-                # warped tiles' ids are offsets from their region's corner: keep the parts apart
-                shift = max(t.col + t.shape[1] for t in tiles) + opts.tile
-                part = [dataclasses.replace(t, col=t.col + shift) for t in part]
-            tiles.extend(part)
-        return _Plan(product, grid, mode, out_gsd, source_gsd, tiles)

@@ -20,7 +20,7 @@ import hashlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import rasterio
@@ -30,8 +30,10 @@ from hdabench import __version__
 from hdabench.exec.map import map_scenes
 from hdabench.exec.procs import resolve_workers
 from hdabench.io.scene_io import write_scene
+from hdabench.loaders.cutting import read_tile
 from hdabench.loaders.dem import open_dem
-from hdabench.loaders.grid import TileSpec, read_tile
+from hdabench.loaders.grid import TileSpec
+from hdabench.loaders.ingest_plan import IngestOptions, ProductPlan
 from hdabench.loaders.ortho import Ortho, open_ortho, ortho_tile
 from hdabench.loaders.product import lat_lon
 from hdabench.loaders.sequence import frames_seeing
@@ -45,9 +47,6 @@ from hdabench.truth.compute import DEFINITION_VERSIONS
 from hdabench.util import interrupts
 from hdabench.util.memory import release_freed_memory
 
-if TYPE_CHECKING:
-    from hdabench.loaders.ingest import IngestOptions, _Plan
-
 GENERATOR = "hdabench.loaders.ingest"
 CACHE_MB = 16  # GDAL block cache during an ingest: a few blocks around one tile window
 
@@ -59,7 +58,7 @@ TileResult = tuple[int, str, "dict[str, Any] | None", int]
 class ProductWork:
     """What every tile of one product shares."""
 
-    plan: _Plan
+    plan: ProductPlan
     n_product: int
     stem: str
     opts: IngestOptions

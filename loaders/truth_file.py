@@ -32,7 +32,6 @@ from hdabench.loaders.dem import (
     read_window,
     region_window,
 )
-from hdabench.loaders.grid import tile_windows
 from hdabench.model.landers import LanderProfile
 from hdabench.truth.compute import (
     DEFAULT_STEP_DEG,
@@ -43,6 +42,7 @@ from hdabench.truth.compute import (
 from hdabench.util.atomic import atomic_path
 from hdabench.util.errors import InputError
 from hdabench.util.memory import release_freed_memory
+from hdabench.util.windows import tile_windows
 
 BANDS = ("slope_deg", "roughness_m", "safe", "valid")
 

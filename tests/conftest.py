@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +10,8 @@ import pytest
 import rasterio
 from affine import Affine
 
+from hdabench.datasets.build import build_definition
+from hdabench.datasets.catalog import get_suite
 from hdabench.model.crs import local_metric_crs
 from hdabench.model.landers import LanderProfile, get_lander
 
@@ -53,7 +56,7 @@ MINI = {"size": 384, "replicates": 2, "sun_elevations_deg": (10.0, 20.0)}
 
 
 def mini_override():  # type: ignore[no-untyped-def]
-    from hdabench.datasets.suites import MOON_CLASSES
+    from hdabench.synth.classes import MOON_CLASSES
 
     return {**MINI, "classes": MOON_CLASSES[1:3]}
 
@@ -61,11 +64,10 @@ def mini_override():  # type: ignore[no-untyped-def]
 @pytest.fixture(scope="session")
 def mini_build(tmp_path_factory):
     """(folder, build log) of the shared small suite."""
-    from hdabench.datasets.suites import build_suite
 
     out = tmp_path_factory.mktemp("suite") / "synth-moon-v1"
     logs: list[str] = []
-    build_suite("synth-moon-v1", out, workers=1, log=logs.append, _override=mini_override())
+    build_definition(replace(get_suite("synth-moon-v1"), **mini_override()), out, workers=1, log=logs.append)
     return out, logs
 
 

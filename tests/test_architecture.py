@@ -195,7 +195,9 @@ def test_the_cli_constants_are_the_librarys() -> None:
     assert tuple(BODIES) == constants.BODY_NAMES
     assert tuple(TRACKS) == constants.TRACK_NAMES
     assert DEFINITIONS == constants.TRUTH_DEFINITIONS
-    assert SPLITS == constants.SPLITS and LAYERS == constants.TILE_LAYERS and FORMATS == constants.TILE_FORMATS
+    assert (
+        SPLITS == constants.SPLITS and LAYERS == constants.TILE_LAYERS and FORMATS == constants.TILE_FORMATS
+    )
 
 
 @pytest.mark.parametrize(
@@ -207,7 +209,9 @@ def test_the_cli_constants_are_the_librarys() -> None:
         ("hdabench.tiles", "hdabench.datasets.tiles", ("TileDataset", "write_tiles")),
     ],
 )
-def test_the_0_1_names_still_import_with_a_deprecation_warning(old: str, new: str, names: tuple[str, ...]) -> None:
+def test_the_0_1_names_still_import_with_a_deprecation_warning(
+    old: str, new: str, names: tuple[str, ...]
+) -> None:
     import importlib
 
     sys.modules.pop(old, None)

@@ -113,7 +113,7 @@ def test_a_worker_killed_mid_run_costs_a_retry_not_a_row(
 
 
 def test_a_suite_built_on_a_cluster_is_the_local_suite(tmp_path: Path) -> None:
-    from hdabench.datasets.suites import build_suite
+    from hdabench.datasets.build import build_suite
 
     local = build_suite("synth-moon-tiny", tmp_path / "local", log=lambda m: None)
     with distributed.LocalCluster(

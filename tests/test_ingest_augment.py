@@ -14,7 +14,8 @@ from pds_fixtures import hirise_dteec, hirise_rdr_jp2
 
 from hdabench.cli import main
 from hdabench.io.scene_io import read_scene
-from hdabench.loaders.ingest import ingest, terrain_class
+from hdabench.loaders.ingest import ingest
+from hdabench.loaders.ingest_plan import terrain_class
 from hdabench.loaders.product import inspect
 from hdabench.synth.augment import augment_dem, augment_ranges
 from hdabench.synth.craters import CraterPopulation

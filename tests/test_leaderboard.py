@@ -9,7 +9,7 @@ import json
 import pytest
 
 from hdabench.cli import main
-from hdabench.leaderboard.tables import collect, render
+from hdabench.leaderboard.publish import collect, render
 from hdabench.util.errors import InputError
 
 

@@ -184,7 +184,7 @@ def test_a_resumed_run_has_the_same_summary_bit_for_bit(eval_suite: Path, tmp_pa
 
 
 def test_a_killed_build_leaves_no_workers_and_a_build_is_locked(tmp_path: Path) -> None:
-    from hdabench.datasets.suites import build_suite
+    from hdabench.datasets.build import build_suite
 
     out = tmp_path / "tiny"
     p = _hdabench("build", "synth-moon-tiny", "--out", str(out), "--workers", "2", "--quiet")

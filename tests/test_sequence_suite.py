@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from hdabench.datasets.build import build_definition, build_suite
+from hdabench.datasets.catalog import get_suite
 from hdabench.io.colmap_text import (
     quaternion_to_rotation,
     read_cameras,
@@ -24,17 +27,16 @@ TINY = {"size": 256, "frames": 3, "frame_px": 96, "sun_elevations_deg": (10.0, 2
 
 
 def _tiny_override():  # type: ignore[no-untyped-def]
-    from hdabench.datasets.suites import MOON_CLASSES
+    from hdabench.synth.classes import MOON_CLASSES
 
     return {**TINY, "classes": MOON_CLASSES[1:2]}
 
 
 @pytest.fixture(scope="module")
 def descent(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from hdabench.datasets.suites import build_suite
 
-    return build_suite(
-        "synth-moon-descent-v1", tmp_path_factory.mktemp("d") / "s", 1, _override=_tiny_override()
+    return build_definition(
+        replace(get_suite("synth-moon-descent-v1"), **_tiny_override()), tmp_path_factory.mktemp("d") / "s", 1
     )
 
 
@@ -77,7 +79,6 @@ def test_bad_model_files(tmp_path: Path, file: str, text: str, match: str) -> No
 
 
 def test_descent_suite_layout_and_determinism(descent: Path, tmp_path: Path) -> None:
-    from hdabench.datasets.suites import build_suite
     from hdabench.io.scene_io import read_scene
 
     meta = json.loads((descent / "suite.json").read_text())
@@ -86,7 +87,9 @@ def test_descent_suite_layout_and_determinism(descent: Path, tmp_path: Path) -> 
         and meta["frames"] == 3
         and sorted(s["split"] for s in meta["scenes"]) == ["test", "val"]
     )
-    again = build_suite("synth-moon-descent-v1", tmp_path / "s2", 1, _override=_tiny_override())
+    again = build_definition(
+        replace(get_suite("synth-moon-descent-v1"), **_tiny_override()), tmp_path / "s2", 1
+    )
     assert json.loads((again / "suite.json").read_text())["sha256"] == meta["sha256"]
     sd = descent / "scenes" / meta["scenes"][0]["id"]
     assert (sd / "frames" / "cameras.txt").read_text().splitlines()[-1].startswith("1 PINHOLE 96 96 ")
@@ -132,18 +135,16 @@ def test_sequence_track_gets_frames_and_2d_track_does_not(descent: Path, tmp_pat
 
 
 def test_sequence_track_needs_a_sequence_suite(tmp_path: Path) -> None:
-    from hdabench.datasets.suites import build_suite
     from hdabench.harness.evaluate import evaluate
 
-    plain = build_suite(
-        "synth-moon-tiny", tmp_path / "t", 1, _override={"size": 128, "sun_elevations_deg": (20.0,)}
+    plain = build_definition(
+        replace(get_suite("synth-moon-tiny"), size=128, sun_elevations_deg=(20.0,)), tmp_path / "t", 1
     )
     with pytest.raises(InputError, match="no descent frames"):
         evaluate("random", str(plain), "all", 1, tmp_path / "r", track="sequence", log=lambda s: None)
 
 
 def test_frames_option_only_for_sequence_suites(tmp_path: Path) -> None:
-    from hdabench.datasets.suites import build_suite
 
     with pytest.raises(InputError, match="no descent frames"):
         build_suite("synth-moon-tiny", tmp_path / "x", 1, frames=5)

@@ -106,7 +106,7 @@ for d in ("plane", "pads", "pads-v2"):
     t = compute_truth(z, 0.1, get_lander("nova-c"), d)
     print(d, *(hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
                for a in (t.slope_deg, t.roughness_m, t.safe)))
-from hdabench.datasets.suites import get_suite
+from hdabench.datasets.catalog import get_suite
 from hdabench.synth.scene_gen import generate_scene
 s = generate_scene(get_suite("synth-moon-tiny").specs()[0][0])  # terrain, render, shadow, truth
 print("scene", *(hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]

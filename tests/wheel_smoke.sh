@@ -29,7 +29,7 @@ where = pathlib.Path(hdabench.__file__).resolve()
 if root in where.parents:
     sys.exit(f"wheel-smoke: hdabench imported from the checkout ({where}), not the wheel")
 for mod in ("hdabench.datasets.suites", "hdabench.loaders.ingest", "hdabench.synth.terrain", "hdabench.render.photometry",
-            "hdabench.baselines.posada", "hdabench.metrics.hda_v1", "hdabench.leaderboard.tables"):
+            "hdabench.baselines.posada", "hdabench.metrics.hda_v1", "hdabench.leaderboard.publish"):
     importlib.import_module(mod)
 from hdabench.model.landers import builtin_profiles
 from hdabench.loaders.fetch import builtin_recipes

@@ -14,7 +14,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle
 from skimage.segmentation import find_boundaries
 
-from hdabench.baselines.posada.method import PosadaResult
+from hdabench.baselines.posada.result import PosadaResult
 from hdabench.model.scene import TruthLayers
 from hdabench.util.figure import save_figure
 

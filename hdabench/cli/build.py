@@ -32,7 +32,7 @@ def add_parser(sub: Any, quiet: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``hdabench build``; returns the exit code."""
-    from hdabench.datasets.suites import build_suite
+    from hdabench.datasets.build import build_suite
 
     progress = Progress(args.quiet, "scene", f"build {args.suite}")
 

@@ -24,7 +24,7 @@ def add_parser(sub: Any, quiet: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``hdabench leaderboard``; returns the exit code."""
-    from hdabench.leaderboard.tables import collect, render
+    from hdabench.leaderboard.publish import collect, render
     from hdabench.util.atomic import write_text_atomic
 
     text = render(collect(args.results), args.format, args.out, args.gallery)

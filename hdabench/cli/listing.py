@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{name:<12} {target}")
         return 0
     if args.what == "terrains":
-        from hdabench.datasets.suites import TERRAIN_CLASSES
+        from hdabench.synth.classes import TERRAIN_CLASSES
 
         print(f"{'name':<18} {'body':<5} {'rock_k':>6} {'crater_age_gyr':>14} {'eq_fraction':>11}")
         for tc in TERRAIN_CLASSES:
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
                   f"{lp.range_sigma_m:>7g} {lp.post_spacing_m:>6g}")  # fmt: skip
         return 0
     if args.what == "suites":
-        from hdabench.datasets.suites import SUITES
+        from hdabench.datasets.catalog import SUITES
 
         for d in SUITES.values():
             print(f"{d.name:<16} {d.description}")

@@ -26,7 +26,7 @@ def add_parser(sub: Any, quiet: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``hdabench show``; returns the exit code."""
-    from hdabench.datasets.suites import find_scene
+    from hdabench.datasets.build import find_scene
     from hdabench.harness.show import show_scene
     from hdabench.io.scene_io import read_scene
 

@@ -88,7 +88,7 @@ def open_suite(ref: str) -> SuiteRef:
 def no_suite_message(ref: str, meta_path: Path) -> str:
     """Why ``ref`` names no suite, and what to run: build a known suite, ingest into a
     folder, or one of the names that are known or built here."""
-    from hdabench.datasets.suites import SUITES  # the catalog: loaded only to say what is there
+    from hdabench.datasets.catalog import SUITES  # the catalog: loaded only to say what is there
 
     if ref in SUITES:
         return f"suite {ref!r} is not built (no {meta_path}); run: hdabench build {ref}"

@@ -52,6 +52,7 @@ from hdabench.model.scene import FeatureTable, Scene
 from hdabench.util.atomic import atomic_path, write_text_atomic
 from hdabench.util.constants import TILE_FORMATS, TILE_LAYERS
 from hdabench.util.errors import InputError
+from hdabench.util.windows import tile_windows
 
 FORMAT = "hdabench-tiles-1"
 ROWS_VERSION = 2  # manifest columns; 2 added ``lander`` (a scene cached with 1 is written again)
@@ -193,41 +194,42 @@ def _scene_rows(
     tmp.mkdir(parents=True)
     a, b, c, d, e, f = scene.transform
     rows = []
-    for r0 in range(0, h - st.size + 1, st.stride):
-        for c0 in range(0, w - st.size + 1, st.stride):
-            tid = f"{scene.id}-r{r0:05d}-c{c0:05d}"
-            win = (slice(r0, r0 + st.size), slice(c0, c0 + st.size))
-            tr = (a, b, c + a * c0 + b * r0, d, e, f + d * c0 + e * r0)
-            craters = clip_features(scene.craters, r0, c0, st.size)
-            rocks = clip_features(scene.rocks, r0, c0, st.size)
-            files: dict[str, str] = {}
-            if st.fmt == "npz":
-                arrays = {n: layers[n][win] for n in st.layers}
-                for kind, df in (("craters", craters), ("rocks", rocks)):
-                    arrays[kind] = df.to_numpy(np.float64).reshape(-1, 4)
-                _write_npz(tmp / f"{tid}.npz", arrays)
-                files["npz"] = f"{tid}.npz"
-            else:
-                (tmp / tid).mkdir()
-                for n in st.layers:
-                    _write_geotiff(
-                        tmp / tid / f"{n}.tif", np.ascontiguousarray(layers[n][win]), scene.crs_wkt, tr
-                    )
-                    files[n] = f"{tid}/{n}.tif"
-                for kind, df in (("craters", craters), ("rocks", rocks)):
-                    df.to_csv(tmp / tid / f"{kind}.csv", index=False, float_format="%.17g")
-                    files[kind] = f"{tid}/{kind}.csv"
-            valid = t.valid[win]
-            rows.append({
-                "tile": tid, "scene": scene.id, "split": split, "row": r0, "col": c0, "size": st.size,
-                "gsd_m": scene.gsd_m, "body": scene.body, "terrain": terrain, "lander": scene.lander,
-                "sun_elevation_deg": 90.0 - scene.sun.incidence_deg, "sun_azimuth_deg": scene.sun.azimuth_deg,
-                "safe_fraction": float(t.safe[win][valid].mean()) if valid.any() else 0.0,
-                "n_craters": len(craters), "n_rocks": len(rocks),
-                "transform": json.dumps(tr),
-                "files": json.dumps({k: f"scenes/{scene.id}/{v}" for k, v in files.items()}),
-                "sha256": json.dumps({k: _sha(tmp / v) for k, v in files.items()}),
-            })  # fmt: skip
+    # whole windows only, stepping by the stride (the one window iterator, as truth and ingest)
+    windows = tile_windows(h, w, st.size, st.size - st.stride, cover=False)
+    for r0, c0 in ((r, c) for r, c, hh, ww in windows if (hh, ww) == (st.size, st.size)):
+        tid = f"{scene.id}-r{r0:05d}-c{c0:05d}"
+        win = (slice(r0, r0 + st.size), slice(c0, c0 + st.size))
+        tr = (a, b, c + a * c0 + b * r0, d, e, f + d * c0 + e * r0)
+        craters = clip_features(scene.craters, r0, c0, st.size)
+        rocks = clip_features(scene.rocks, r0, c0, st.size)
+        files: dict[str, str] = {}
+        if st.fmt == "npz":
+            arrays = {n: layers[n][win] for n in st.layers}
+            for kind, df in (("craters", craters), ("rocks", rocks)):
+                arrays[kind] = df.to_numpy(np.float64).reshape(-1, 4)
+            _write_npz(tmp / f"{tid}.npz", arrays)
+            files["npz"] = f"{tid}.npz"
+        else:
+            (tmp / tid).mkdir()
+            for n in st.layers:
+                _write_geotiff(
+                    tmp / tid / f"{n}.tif", np.ascontiguousarray(layers[n][win]), scene.crs_wkt, tr
+                )
+                files[n] = f"{tid}/{n}.tif"
+            for kind, df in (("craters", craters), ("rocks", rocks)):
+                df.to_csv(tmp / tid / f"{kind}.csv", index=False, float_format="%.17g")
+                files[kind] = f"{tid}/{kind}.csv"
+        valid = t.valid[win]
+        rows.append({
+            "tile": tid, "scene": scene.id, "split": split, "row": r0, "col": c0, "size": st.size,
+            "gsd_m": scene.gsd_m, "body": scene.body, "terrain": terrain, "lander": scene.lander,
+            "sun_elevation_deg": 90.0 - scene.sun.incidence_deg, "sun_azimuth_deg": scene.sun.azimuth_deg,
+            "safe_fraction": float(t.safe[win][valid].mean()) if valid.any() else 0.0,
+            "n_craters": len(craters), "n_rocks": len(rocks),
+            "transform": json.dumps(tr),
+            "files": json.dumps({k: f"scenes/{scene.id}/{v}" for k, v in files.items()}),
+            "sha256": json.dumps({k: _sha(tmp / v) for k, v in files.items()}),
+        })  # fmt: skip
     write_text_atomic(tmp / "tiles.json", json.dumps({"key": st.key(), "rows": rows}, indent=1))
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)

@@ -76,8 +76,8 @@ def parse_over(text: str) -> tuple[str, list[float]]:
 
 def _spec_of(scene_dir: Path) -> tuple[Any, int]:
     """The SceneSpec a synthetic scene was made from, and its attempt number."""
-    from hdabench.datasets.suites import MARS_CLASSES, MOON_CLASSES
     from hdabench.io.scene_io import read_scene
+    from hdabench.synth.classes import MARS_CLASSES, MOON_CLASSES
     from hdabench.synth.scene_gen import GENERATOR, SceneSpec
 
     scene = read_scene(scene_dir)
