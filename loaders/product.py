@@ -25,7 +25,7 @@ from rasterio.errors import CRSError, NotGeoreferencedWarning, RasterioIOError
 from rasterio.warp import transform
 from rasterio.windows import Window
 
-from hdabench.loaders import labels
+from hdabench.loaders import labels, pds3_layout, pds4
 from hdabench.loaders.quirks import Physical, RasterFacts, RawLayout, apply_quirks, raw_vrt
 from hdabench.model.crs import BODIES, body_of_crs, describe_crs, geographic_crs
 from hdabench.util.errors import InputError
@@ -115,7 +115,7 @@ def _meta(path: Path) -> dict[str, Any]:
     if fmt == "ISIS3":
         return labels.parse_isis3(path)
     if fmt == "PDS4":
-        return labels.parse_pds4(path)
+        return pds4.parse_pds4(path)
     return {"format": "raster"}
 
 
@@ -138,7 +138,7 @@ def open_product(path: str | Path) -> tuple[rasterio.DatasetReader, ProductInfo,
     if gdal_path != p and meta["format"] == "raster":
         meta = _meta(gdal_path)
     if meta["format"] == "PDS3":
-        labels.check_pds3_layout(meta, gdal_path)
+        pds3_layout.check_pds3_layout(meta, gdal_path)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", NotGeoreferencedWarning)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from hdabench.loaders.labels import pds3_image_location
+from hdabench.loaders.pds3_layout import pds3_image_location
 from hdabench.model.crs import BODIES
 
 
