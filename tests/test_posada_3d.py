@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.ndimage import gaussian_filter
 
-from hdabench.baselines.posada import Posada, PosadaConfig, sfm, terrain3d
+from hdabench.baselines.posada import Posada, PosadaConfig, bundle, sfm, terrain3d
 from hdabench.methods.contract import Detection, MethodOutputError, validate_detection
 from hdabench.metrics import recon_v1
 from hdabench.model.scene import DescentFrame, TruthLayers
@@ -50,7 +50,7 @@ def test_alignment_fixes_roll_about_a_straight_trajectory() -> None:
     s, T = 2.5, np.array([10.0, -4.0, 7.0])
     C_block = ((C_nav - T) / s) @ A  # inverse similarity
     R_block = np.array([R @ A for R in R_nav])
-    s2, A2, T2 = sfm.align_to_navigation(R_block, C_block, R_nav, C_nav)
+    s2, A2, T2 = bundle.align_to_navigation(R_block, C_block, R_nav, C_nav)
     assert s2 == pytest.approx(s)
     np.testing.assert_allclose(A2, A, atol=1e-9)
     np.testing.assert_allclose(T2, T, atol=1e-6)

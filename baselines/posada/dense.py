@@ -90,73 +90,123 @@ def plane_sweep(
     R, C = np.meshgrid(rows, cols, indexing="ij")
     X, Y = grid_to_map(R, C, transform)
     prior = cv2.resize(prior_m.astype(np.float32), (cw, ch), interpolation=cv2.INTER_AREA).astype(np.float64)
+    sweeper = _Sweeper(frames, poses, X, Y, prior, f * gsd_m, cfg)
 
-    n = len(frames)
-    last, wide = n - 1, _reference(frames, poses, X, Y, prior)
-    k = min(n, cfg.dense_frames)
-    spread = [round(i * (n - 1) / (k - 1)) for i in range(k)] if k > 1 else [0]
-    pick = list(dict.fromkeys([*spread, wide, last]))
-    cell_m = f * gsd_m
-    imgs = {}
-    for i in pick:
-        Rm, t = poses[i]
-        depth = float(
-            np.median((Rm @ np.stack([X.ravel()[::97], Y.ravel()[::97], prior.ravel()[::97]]))[2] + t[2])
-        )
-        gsd_frame = depth / frames[i].K[0, 0]
-        imgs[i] = _norm_frame(frames[i].image, 0.5 * cell_m / gsd_frame if gsd_frame < cell_m else 0.0)
+    # coarse to fine: the whole range at three steps, then one coarse step either side of
+    # the coarse answer at the fine step
+    coarse = 3 * cfg.dense_step_m
+    z1, _, good1 = sweeper.sweep(
+        prior, np.arange(-cfg.dense_range_m, cfg.dense_range_m + 1e-9, coarse), coarse
+    )
+    centre = np.where(good1, z1, prior)
+    if cfg.dense_median:
+        centre = cv2.medianBlur(centre.astype(np.float32), 3).astype(np.float64)
+    z, zncc_best, good = sweeper.sweep(
+        centre, np.arange(-coarse, coarse + 1e-9, cfg.dense_step_m), cfg.dense_step_m
+    )
+    good &= good1
+    if cfg.dense_median:
+        # spikes (a wrong correlation peak) are single cells: a 3 x 3 median removes them
+        z = cv2.medianBlur(np.where(good, z, centre).astype(np.float32), 3).astype(np.float64)
+    z32 = np.where(good, z, np.nan).astype(np.float32)
+    # back to the scene grid: cell values at cell centres, bilinear between them
+    dem = upsample_cells(z32, f, shape)
+    score = upsample_cells(np.where(good, zncc_best, np.nan).astype(np.float32), f, shape)
+    return dem, score
 
-    win = cfg.dense_window_cells | 1
-    # camera coordinates of the cells are R [X, Y, Z] + t; only Z changes between candidate
-    # heights, so R [X, Y, 0] + t is computed once per frame
-    flat = {i: np.einsum("ij,jrc->irc", poses[i][0][:, :2], np.stack([X, Y])) + poses[i][1][:, None, None]
-            for i in pick}  # fmt: skip
 
-    def ortho(i: int, Z: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
-        K = frames[i].K
-        pc = flat[i] + poses[i][0][:, 2][:, None, None] * Z
+class _Sweeper:
+    """The plane sweep over a grid of cells (map X, Y; m): the frames it matches, each
+    normalised and blurred to the cell size, and each frame's camera coordinates of the
+    cells at height 0."""
+
+    def __init__(
+        self,
+        frames: tuple[DescentFrame, ...],
+        poses: list[Pose],
+        X: NDArray[np.float64],
+        Y: NDArray[np.float64],
+        prior: NDArray[np.float64],
+        cell_m: float,
+        cfg: PosadaConfig,
+    ) -> None:
+        n = len(frames)
+        self.frames, self.poses, self.cfg = frames, poses, cfg
+        self.last, self.wide = n - 1, _reference(frames, poses, X, Y, prior)
+        k = min(n, cfg.dense_frames)
+        spread = [round(i * (n - 1) / (k - 1)) for i in range(k)] if k > 1 else [0]
+        self.pick = list(dict.fromkeys([*spread, self.wide, self.last]))
+        self.imgs = {}
+        for i in self.pick:
+            Rm, t = poses[i]
+            depth = float(
+                np.median((Rm @ np.stack([X.ravel()[::97], Y.ravel()[::97], prior.ravel()[::97]]))[2] + t[2])
+            )
+            gsd_frame = depth / frames[i].K[0, 0]
+            self.imgs[i] = _norm_frame(
+                frames[i].image, 0.5 * cell_m / gsd_frame if gsd_frame < cell_m else 0.0
+            )
+        self.win = cfg.dense_window_cells | 1
+        self.shape = X.shape
+        # camera coordinates of the cells are R [X, Y, Z] + t; only Z changes between candidate
+        # heights, so R [X, Y, 0] + t is computed once per frame
+        xy = np.stack([X, Y])
+        self.flat = {i: np.einsum("ij,jrc->irc", poses[i][0][:, :2], xy) + poses[i][1][:, None, None]
+                     for i in self.pick}  # fmt: skip
+
+    def ortho(self, i: int, Z: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+        """Frame ``i`` sampled at the cells at heights ``Z``, and where it sees them."""
+        K = self.frames[i].K
+        pc = self.flat[i] + self.poses[i][0][:, 2][:, None, None] * Z
         u = (K[0, 0] * pc[0] / pc[2] + K[0, 2] - 0.5).astype(np.float32)  # COLMAP to OpenCV pixels
         v = (K[1, 1] * pc[1] / pc[2] + K[1, 2] - 0.5).astype(np.float32)
-        h, w = imgs[i].shape
+        h, w = self.imgs[i].shape
         inside = (pc[2] > 0) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
         out = np.asarray(
-            cv2.remap(imgs[i], u, v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), np.float32
+            cv2.remap(self.imgs[i], u, v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), np.float32
         )
         return out, inside
 
+    def cost(self, Z: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        """The mean 1 - ZNCC of the frames against the reference at heights ``Z`` (2 where no
+        frame compares) and the number of frames compared, per cell."""
+        cfg, win, last, wide = self.cfg, self.win, self.last, self.wide
+        views = {i: self.ortho(i, Z) for i in self.pick}
+        # the reference of a cell: the last frame (the finest view) where it sees the
+        # cell, else the last frame that sees the whole area
+        use_last = views[last][1]
+        a = np.where(use_last, views[last][0], views[wide][0])
+        a_in = use_last | views[wide][1]
+        ma = _box(a, win)
+        va = _box(a * a, win) - ma * ma
+        total = np.zeros(self.shape, np.float32)
+        count = np.zeros(self.shape, np.float32)
+        for i in self.pick:
+            b, b_in = views[i]
+            if i == last:
+                b_in = b_in & ~use_last
+            elif i == wide:
+                b_in = b_in & use_last
+            mb = _box(b, win)
+            vb = _box(b * b, win) - mb * mb
+            cov = _box(a * b, win) - ma * mb
+            zncc = cov / np.sqrt(np.maximum(va * vb, 1e-12))
+            ok = b_in & a_in & (vb > cfg.dense_min_var) & (va > cfg.dense_min_var)
+            total += np.where(ok, 1.0 - zncc, 0.0)
+            count += ok
+        return np.where(count > 0, total / np.maximum(count, 1), 2.0), count
+
     def sweep(
-        centre: NDArray[np.float64], offsets: NDArray[np.float64], step: float
+        self, centre: NDArray[np.float64], offsets: NDArray[np.float64], step: float
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
         """Heights centre + offsets per cell: best height (parabola-refined), its ZNCC, and
         whether it is a trusted interior minimum."""
+        cfg = self.cfg
+        ch, cw = self.shape
         costs = np.empty((len(offsets), ch, cw), np.float32)
         seen = np.zeros((len(offsets), ch, cw), np.uint8)
         for li, off in enumerate(offsets):
-            Z = centre + off
-            views = {i: ortho(i, Z) for i in pick}
-            # the reference of a cell: the last frame (the finest view) where it sees the
-            # cell, else the last frame that sees the whole area
-            use_last = views[last][1]
-            a = np.where(use_last, views[last][0], views[wide][0])
-            a_in = use_last | views[wide][1]
-            ma = _box(a, win)
-            va = _box(a * a, win) - ma * ma
-            total = np.zeros((ch, cw), np.float32)
-            count = np.zeros((ch, cw), np.float32)
-            for i in pick:
-                b, b_in = views[i]
-                if i == last:
-                    b_in = b_in & ~use_last
-                elif i == wide:
-                    b_in = b_in & use_last
-                mb = _box(b, win)
-                vb = _box(b * b, win) - mb * mb
-                cov = _box(a * b, win) - ma * mb
-                zncc = cov / np.sqrt(np.maximum(va * vb, 1e-12))
-                ok = b_in & a_in & (vb > cfg.dense_min_var) & (va > cfg.dense_min_var)
-                total += np.where(ok, 1.0 - zncc, 0.0)
-                count += ok
-            costs[li] = np.where(count > 0, total / np.maximum(count, 1), 2.0)
+            costs[li], count = self.cost(centre + off)
             seen[li] = np.minimum(count, 255).astype(np.uint8)
         best = np.argmin(costs, axis=0)
         r_i, c_i = np.indices(best.shape)
@@ -172,21 +222,3 @@ def plane_sweep(
             interior & (zncc_best >= cfg.dense_min_zncc) & (seen[best, r_i, c_i] >= cfg.dense_min_views - 1)
         )
         return z, zncc_best, good
-
-    # coarse to fine: the whole range at three steps, then one coarse step either side of
-    # the coarse answer at the fine step
-    coarse = 3 * cfg.dense_step_m
-    z1, _, good1 = sweep(prior, np.arange(-cfg.dense_range_m, cfg.dense_range_m + 1e-9, coarse), coarse)
-    centre = np.where(good1, z1, prior)
-    if cfg.dense_median:
-        centre = cv2.medianBlur(centre.astype(np.float32), 3).astype(np.float64)
-    z, zncc_best, good = sweep(centre, np.arange(-coarse, coarse + 1e-9, cfg.dense_step_m), cfg.dense_step_m)
-    good &= good1
-    if cfg.dense_median:
-        # spikes (a wrong correlation peak) are single cells: a 3 x 3 median removes them
-        z = cv2.medianBlur(np.where(good, z, centre).astype(np.float32), 3).astype(np.float64)
-    z32 = np.where(good, z, np.nan).astype(np.float32)
-    # back to the scene grid: cell values at cell centres, bilinear between them
-    dem = upsample_cells(z32, f, shape)
-    score = upsample_cells(np.where(good, zncc_best, np.nan).astype(np.float32), f, shape)
-    return dem, score

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -246,6 +247,30 @@ def linear_score(value: float, worst: float) -> float:
     return float(10.0 - 9.0 * min(max(value / worst, 0.0), 1.0))
 
 
+def _peaks(
+    dist: NDArray[Any], fits: NDArray[np.bool_], vfde_radius_px: float, n: int
+) -> list[tuple[int, int]]:
+    """Up to ``n`` candidate centres (row, col): local maxima of the distance map where the
+    VFDE fits, deepest first, kept at least 2 VFDE radii apart (one per small region,
+    several in large ones)."""
+    peaks = fits & (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8)))
+    pr, pc = np.nonzero(peaks)
+    depth = dist[pr, pc]
+    if depth.size > 4096:  # only the deepest peaks can be chosen
+        top = np.argpartition(-depth, 4096)[:4096]
+        pr, pc, depth = pr[top], pc[top], depth[top]
+    order = np.lexsort((pc, pr, -depth))  # deepest first; ties in raster order (deterministic)
+    picks: list[tuple[int, int]] = []
+    sep2 = (2 * vfde_radius_px) ** 2
+    for k in order:
+        r, c = int(pr[k]), int(pc[k])
+        if all((r - a) ** 2 + (c - b) ** 2 > sep2 for a, b in picks):
+            picks.append((r, c))
+            if len(picks) >= n:
+                break
+    return picks
+
+
 def safety_and_sites(
     free: NDArray[np.bool_],
     img01: NDArray[np.float32],
@@ -289,23 +314,7 @@ def safety_and_sites(
         (dist >= footprint_radius_px).astype(np.uint8), connectivity=4
     )
     areas_px = stats[:, cv2.CC_STAT_AREA]
-    # candidates: local maxima of the distance map where the VFDE fits, deepest first,
-    # kept at least 2 VFDE radii apart (one per small region, several in large ones)
-    peaks = fits & (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8)))
-    pr, pc = np.nonzero(peaks)
-    depth = dist[pr, pc]
-    if depth.size > 4096:  # only the deepest peaks can be chosen
-        top = np.argpartition(-depth, 4096)[:4096]
-        pr, pc, depth = pr[top], pc[top], depth[top]
-    order = np.lexsort((pc, pr, -depth))  # deepest first; ties in raster order (deterministic)
-    picks: list[tuple[int, int]] = []
-    sep2 = (2 * vfde_radius_px) ** 2
-    for k in order:
-        r, c = int(pr[k]), int(pc[k])
-        if all((r - a) ** 2 + (c - b) ** 2 > sep2 for a, b in picks):
-            picks.append((r, c))
-            if len(picks) >= 4 * cfg.n_sites:
-                break
+    picks = _peaks(dist, fits, vfde_radius_px, 4 * cfg.n_sites)
     step = max(1, int(math.sqrt(free.size / 250_000)))  # reference statistics from ~250k samples
     kept = img01[::step, ::step][free[::step, ::step]]
     ref_mean = float(np.median(kept)) if kept.size else 0.0
