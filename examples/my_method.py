@@ -6,9 +6,7 @@ Run it with:  hdabench eval examples/my_method.py
 import numpy as np
 from scipy.ndimage import uniform_filter
 
-from hdabench.methods.contract import Detection
-from hdabench.methods.sites import region_centre_sites
-from hdabench.model.scene import SceneInput
+from hdabench.methods import Detection, SceneInput, region_centre_sites
 
 
 def method(scene: SceneInput) -> Detection:

@@ -274,11 +274,23 @@ def test_the_readme_tour_runs_as_written(tmp_path):
     assert {"random", "my_method"} <= runs
 
 
+DOCS = [README, *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def test_the_readme_links_every_docs_page_and_each_link_resolves():
+    text = README.read_text(encoding="utf-8")
+    links = set(re.findall(r"\]\((docs/[^)#]+)\)", text))
+    pages = {f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md")}
+    assert pages <= links, f"docs pages the README does not link: {sorted(pages - links)}"
+    assert all((ROOT / link).is_file() for link in links), sorted(links)
+
+
 def test_every_option_the_readme_names_exists(tmp_path):
-    """Placeholder commands (``eval METHOD [--suite S]``) cannot run, but every subcommand and
-    option they name must be one the installed command takes."""
+    """Placeholder commands (``eval METHOD [--suite S]``) in README.md and the pages of docs/
+    cannot run, but every subcommand and option they name must be one the installed command
+    takes."""
     wanted: dict[str, set[str]] = {}
-    for _, body in _blocks(README.read_text(encoding="utf-8")):
+    for body in (b for page in DOCS for _, b in _blocks(page.read_text(encoding="utf-8"))):
         for words in _commands(body):
             if words[:1] != [".venv/bin/hdabench"] or len(words) < 2:
                 continue

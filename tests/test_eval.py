@@ -207,3 +207,25 @@ def test_retry_failed_reruns_only_the_failures(eval_suite, tmp_path, monkeypatch
         str(m), str(eval_suite), split="all", out=tmp_path, log=lambda x: None, retry_failed=True
     )
     assert again.summary["n_failed"] == 0
+
+
+def test_each_scene_is_read_once_per_evaluation(eval_suite, tmp_path, monkeypatch):
+    """The harness reads a scene once: the method's input and the truth it is scored against
+    come from the same read (issue 22: it used to read it up to four times)."""
+    import hdabench.harness.evaluate as harness
+    import hdabench.io.scene_io as scene_io
+
+    reads: list[str] = []
+    real = scene_io.read_scene
+
+    def counting(scene_dir, *args, **kwargs):  # type: ignore[no-untyped-def]
+        reads.append(Path(scene_dir).name)
+        return real(scene_dir, *args, **kwargs)
+
+    monkeypatch.setattr(harness, "read_scene", counting)
+    monkeypatch.setattr(scene_io, "read_scene_input", lambda *a, **k: pytest.fail("read the input again"))
+    for method, track in (("oracle", "2d"), ("random", "2d"), ("alhat", "lidar")):
+        reads.clear()
+        res = evaluate(method, str(eval_suite), "test", out=tmp_path, log=lambda m: None, track=track)
+        assert not res.all_failed
+        assert sorted(reads) == sorted(res.table["scene"]), (method, reads)
