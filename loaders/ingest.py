@@ -34,7 +34,6 @@ import rasterio
 from hdabench import __version__
 from hdabench.exec.procs import FolderLock, resolve_workers
 from hdabench.io.manifest import FORMAT, SuiteManifest
-from hdabench.io.scene_io import sha256_file
 from hdabench.loaders.dem import open_dem
 from hdabench.loaders.grid import TileSpec
 from hdabench.loaders.ingest_plan import (
@@ -60,6 +59,7 @@ from hdabench.loaders.ortho import Ortho, open_ortho
 from hdabench.loaders.sequence import read_sequence
 from hdabench.model.landers import get_lander
 from hdabench.util.errors import InputError
+from hdabench.util.hashing import sha256_file
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 

@@ -16,7 +16,6 @@ process gathers each tile's entry and puts them in tile order.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +28,7 @@ from numpy.typing import NDArray
 from hdabench import __version__
 from hdabench.exec.map import map_scenes
 from hdabench.exec.procs import resolve_workers
+from hdabench.io.manifest import scene_hash
 from hdabench.io.scene_io import write_scene
 from hdabench.loaders.cutting import read_tile
 from hdabench.loaders.dem import open_dem
@@ -233,5 +233,5 @@ def suite_entry(d: Path, terrain: str, elev: float) -> dict[str, Any]:
         "split": "test",
         "terrain": terrain,
         "sun_elevation_deg": elev,
-        "scene_sha256": hashlib.sha256((d / "scene.json").read_bytes()).hexdigest(),
+        "scene_sha256": scene_hash(d),
     }

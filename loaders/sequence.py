@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from hdabench.io.colmap_text import read_cameras, read_images
 from hdabench.model.scene import DescentFrame
 from hdabench.util.errors import InputError
+from hdabench.util.hashing import sha256_file
 
 
 @dataclass(frozen=True)
@@ -36,10 +37,6 @@ class Sequence:
     def key(self) -> str:
         """One hash of every file of the sequence (part of an ingest's key)."""
         return hashlib.sha256(repr(sorted(self.sha256.items())).encode()).hexdigest()
-
-
-def _sha(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def read_sequence(frames_dir: str | Path, poses_dir: str | Path) -> Sequence:
@@ -69,7 +66,7 @@ def read_sequence(frames_dir: str | Path, poses_dir: str | Path) -> Sequence:
         dup = next(n for n in names if names.count(n) > 1)
         raise InputError(f"{where_images}: image {dup!r} is listed twice")
     frames: list[DescentFrame] = []
-    hashes = {"cameras.txt": _sha(pdir / "cameras.txt"), "images.txt": _sha(where_images)}
+    hashes = {"cameras.txt": sha256_file(pdir / "cameras.txt"), "images.txt": sha256_file(where_images)}
     bits_seen: set[int] = set()
     for im in ims:
         pure = PurePosixPath(im.name)
@@ -102,7 +99,7 @@ def read_sequence(frames_dir: str | Path, poses_dir: str | Path) -> Sequence:
             raise InputError(f"{path}: {bits}-bit, but earlier frames are not: one bit depth per sequence")
         image: NDArray[np.float32] = (dn.astype(np.float64) / (2**bits - 1)).astype(np.float32)
         frames.append(DescentFrame(image=image, K=first.K, R=im.R, t=im.t, bits=bits))
-        hashes[im.name] = _sha(path)
+        hashes[im.name] = sha256_file(path)
     return Sequence(tuple(frames), tuple(names), hashes)
 
 

@@ -37,13 +37,13 @@ def write_demo(out: Path, lander_name: str, size: int, seed: int, quiet: bool = 
     """Write an example DEM GeoTIFF (local lunar frame) and its truth for both definitions."""
     import time
 
-    import rasterio
     from affine import Affine
 
     from hdabench.loaders.truth_file import truth_file
     from hdabench.model.crs import local_metric_crs
     from hdabench.model.landers import get_lander
     from hdabench.util.errors import InputError
+    from hdabench.util.geotiff import write_geotiff
 
     if size < 64:
         raise InputError(f"--size must be at least 64 px, got {size}")
@@ -54,19 +54,7 @@ def write_demo(out: Path, lander_name: str, size: int, seed: int, quiet: bool = 
     dem_path = out / "example_dem.tif"
     crs = local_metric_crs("moon", -8.97, 15.50)  # near Apollo 11's region, nominal
     half = size * gsd / 2
-    with rasterio.open(
-        dem_path,
-        "w",
-        driver="GTiff",
-        height=size,
-        width=size,
-        count=1,
-        dtype="float32",
-        crs=crs,
-        transform=Affine(gsd, 0, -half, 0, -gsd, half),
-        nodata=float("nan"),
-    ) as dst:
-        dst.write(z, 1)
+    write_geotiff(dem_path, z, crs, Affine(gsd, 0, -half, 0, -gsd, half), nodata=float("nan"), compress=False)
     for definition in ("plane", "pads-v2"):
         t0 = time.perf_counter()
         s = truth_file(dem_path, out / f"truth_{definition}.tif", lander, definition)

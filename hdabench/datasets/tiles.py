@@ -31,7 +31,6 @@ import hashlib
 import io
 import json
 import shutil
-import warnings
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -52,6 +51,8 @@ from hdabench.model.scene import FeatureTable, Scene
 from hdabench.util.atomic import atomic_path, write_text_atomic
 from hdabench.util.constants import TILE_FORMATS, TILE_LAYERS
 from hdabench.util.errors import InputError
+from hdabench.util.geotiff import write_geotiff
+from hdabench.util.hashing import sha256_file
 from hdabench.util.windows import tile_windows
 
 FORMAT = "hdabench-tiles-1"
@@ -108,10 +109,6 @@ def clip_features(table: FeatureTable, r0: int, c0: int, size: int) -> pd.DataFr
     )
 
 
-def _sha(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def _write_npz(path: Path, arrays: dict[str, NDArray[Any]]) -> None:
     """An ``.npz`` numpy reads, with fixed timestamps (np.savez stamps the time of writing)."""
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_STORED) as zf:
@@ -119,24 +116,6 @@ def _write_npz(path: Path, arrays: dict[str, NDArray[Any]]) -> None:
             buf = io.BytesIO()
             np.lib.format.write_array(buf, np.ascontiguousarray(arr), allow_pickle=False)
             zf.writestr(zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0)), buf.getvalue())
-
-
-def _write_geotiff(path: Path, arr: NDArray[Any], crs_wkt: str, transform: tuple[float, ...]) -> None:
-    import rasterio
-    from affine import Affine
-    from rasterio.crs import CRS
-    from rasterio.errors import NotGeoreferencedWarning
-
-    kind = str(arr.dtype)
-    profile: dict[str, Any] = {
-        "driver": "GTiff", "height": arr.shape[0], "width": arr.shape[1], "count": 1, "dtype": kind,
-        "compress": "deflate", "predictor": 2 if kind == "uint8" else 3,
-        "crs": CRS.from_wkt(crs_wkt), "transform": Affine(*transform),
-    }  # fmt: skip
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", NotGeoreferencedWarning)
-        with rasterio.open(path, "w", **profile) as dst:
-            dst.write(arr, 1)
 
 
 @dataclass(frozen=True)
@@ -212,7 +191,7 @@ def _scene_rows(
         else:
             (tmp / tid).mkdir()
             for n in st.layers:
-                _write_geotiff(
+                write_geotiff(
                     tmp / tid / f"{n}.tif", np.ascontiguousarray(layers[n][win]), scene.crs_wkt, tr
                 )
                 files[n] = f"{tid}/{n}.tif"
@@ -228,7 +207,7 @@ def _scene_rows(
             "n_craters": len(craters), "n_rocks": len(rocks),
             "transform": json.dumps(tr),
             "files": json.dumps({k: f"scenes/{scene.id}/{v}" for k, v in files.items()}),
-            "sha256": json.dumps({k: _sha(tmp / v) for k, v in files.items()}),
+            "sha256": json.dumps({k: sha256_file(tmp / v) for k, v in files.items()}),
         })  # fmt: skip
     write_text_atomic(tmp / "tiles.json", json.dumps({"key": st.key(), "rows": rows}, indent=1))
     shutil.rmtree(final, ignore_errors=True)

@@ -11,15 +11,15 @@ edit of the entries changes the suite's.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hdabench.io.manifest import scene_hash
 from hdabench.io.manifest import suite_digest as manifest_digest
-from hdabench.io.scene_io import sha256_file
 from hdabench.util.errors import IntegrityError
+from hdabench.util.hashing import sha256_file
 
 
 def suite_digest(meta: dict[str, Any]) -> str:
@@ -49,8 +49,8 @@ def check_suite_meta(folder: Path, meta: dict[str, Any]) -> None:
 
 
 def scene_json_sha256(scene_dir: Path) -> str:
-    """sha256 of a scene's scene.json (which holds the sha256 of every other file)."""
-    return hashlib.sha256((scene_dir / "scene.json").read_bytes()).hexdigest()
+    """sha256 of a scene's scene.json (:func:`hdabench.io.manifest.scene_hash`)."""
+    return scene_hash(scene_dir)
 
 
 def check_scene_json(scene_dir: Path, expected: str | None) -> None:

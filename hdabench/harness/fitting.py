@@ -20,7 +20,6 @@ the run on ``test`` for a run on ``val``. A model file is a pickle: load only yo
 
 from __future__ import annotations
 
-import hashlib
 import json
 import pickle
 import time
@@ -34,21 +33,19 @@ from hdabench.harness.record import RunRecord
 from hdabench.io.scene_io import read_scene
 from hdabench.util.atomic import atomic_path
 from hdabench.util.errors import InputError
+from hdabench.util.hashing import sha256_bytes
 from hdabench.util.paths import data_dir
 
 MODEL_FILE = "model.pkl"
 FIT_ON = ("scenes", "tiles")
 
 
-def _sha(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
-
-
 def _load(path: Path, want_sha: str | None, lm: Any) -> tuple[bytes, Any]:
     blob = path.read_bytes()
-    if want_sha is not None and _sha(blob) != want_sha:
+    got = sha256_bytes(blob)
+    if want_sha is not None and got != want_sha:
         raise InputError(
-            f"{path}: sha256 {_sha(blob)[:12]}... is not the {want_sha[:12]}... its run.json records; "
+            f"{path}: sha256 {got[:12]}... is not the {want_sha[:12]}... its run.json records; "
             "the model file was changed: delete it to fit again, or use another --run"
         )
     try:
@@ -155,7 +152,13 @@ def fitted_model(
     with atomic_path(own) as tmp:
         tmp.write_bytes(blob)
     report = getattr(lm.method, "fit_report", None)
-    meta = {"file": MODEL_FILE, "sha256": _sha(blob), "bytes": len(blob), "fit_s": round(fit_s, 3), **desc}
+    meta = {
+        "file": MODEL_FILE,
+        "sha256": sha256_bytes(blob),
+        "bytes": len(blob),
+        "fit_s": round(fit_s, 3),
+        **desc,
+    }
     if isinstance(report, dict):
         meta["report"] = json.loads(json.dumps(report, default=str))
     log(f"fitted {lm.name} in {fit_s:.1f} s; model saved to {own}")

@@ -9,13 +9,13 @@ recomputes it the same way.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from hdabench.util.atomic import write_text_atomic
+from hdabench.util.hashing import sha256_bytes, sha256_file
 
 FORMAT = "hdabench-suite-1"
 SPLIT_NAMES = ("train", "val", "test")
@@ -24,7 +24,7 @@ MANIFEST = "suite.json"
 
 def scene_hash(scene_dir: Path) -> str:
     """sha256 of a scene's scene.json (which holds the sha256 of every other file)."""
-    return hashlib.sha256((scene_dir / "scene.json").read_bytes()).hexdigest()
+    return sha256_file(scene_dir / "scene.json")
 
 
 def suite_digest(
@@ -34,7 +34,7 @@ def suite_digest(
     text = "".join(str(e.get("scene_sha256")) for e in scenes)
     if split_fractions is not None:  # an ingest split by fractions
         text += json.dumps(splits, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()
+    return sha256_bytes(text.encode())
 
 
 def splits_of(scenes: list[dict[str, Any]], only: str | None = None) -> dict[str, list[str]]:

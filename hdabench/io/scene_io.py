@@ -8,7 +8,6 @@ half-written scene never exists under its final name.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import warnings
 from pathlib import Path
@@ -34,39 +33,13 @@ from hdabench.model.scene import (
 )
 from hdabench.util.atomic import atomic_path
 from hdabench.util.errors import InputError, IntegrityError
+from hdabench.util.geotiff import write_geotiff
+from hdabench.util.hashing import sha256_file
 
 FORMAT = "hdabench-scene-1"
 _TRUTH_FLOAT = ("dem_m", "slope_deg", "roughness_m")
 _TRUTH_MASK = ("shadow", "valid", "safe")
 _FEATURE_SIZE = {"craters": "depth_m", "rocks": "height_m"}
-
-
-def sha256_file(path: Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def _write_tif(path: Path, arr: NDArray[Any], crs: CRS | None, transform: Affine | None) -> None:
-    kind = "uint8" if arr.dtype == np.bool_ else str(arr.dtype)
-    profile: dict[str, Any] = {
-        "driver": "GTiff",
-        "height": arr.shape[0],
-        "width": arr.shape[1],
-        "count": 1,
-        "dtype": kind,
-        "compress": "deflate",
-        "predictor": 2 if kind == "uint8" else 3,
-    }
-    if crs is not None:
-        profile.update(crs=crs, transform=transform)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", NotGeoreferencedWarning)
-        with rasterio.open(path, "w", **profile) as dst:
-            dst.write(arr.astype(kind), 1)
 
 
 def _write_features(path: Path, table: FeatureTable, size_name: str) -> None:
@@ -86,7 +59,7 @@ def write_scene(scene: Scene, root: str | Path) -> Path:
 
         def layer(name: str, arr: NDArray[Any], georef: bool = True) -> None:
             rel = f"{name}.tif"
-            _write_tif(tmp / rel, arr, crs if georef else None, transform if georef else None)
+            write_geotiff(tmp / rel, arr, crs if georef else None, transform if georef else None)
             files.append(rel)
 
         layer("image", scene.image)

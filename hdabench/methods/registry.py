@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hdabench.util.errors import InputError, did_you_mean
+from hdabench.util.hashing import sha256_file
 
 GROUP = "hdabench.methods"
 
@@ -158,10 +159,6 @@ def _from_module(target: str) -> Any:
     return obj
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def _module_source(obj: Any) -> Path | None:
     """The source file defining ``obj`` (its module's file), if there is one."""
     try:
@@ -226,5 +223,5 @@ def load_method(spec: str, params: dict[str, Any] | None = None) -> LoadedMethod
         needs_truth=needs_truth,
         description=doc[0] if doc else "",
         user_params=params,
-        source_sha256=_sha256(source) if source is not None else None,
+        source_sha256=sha256_file(source) if source is not None else None,
     )
