@@ -22,7 +22,7 @@ class Oracle:
     version = "1"
     needs_truth = True
 
-    def __call__(self, scene: Scene) -> Detection:  # type: ignore[override]
+    def __call__(self, scene: Scene) -> Detection:
         lander = get_lander(scene.lander)
         safe = scene.truth.safe
         p = p_safe_map(safe, scene.gsd_m, lander.dispersion_sigma_m)

@@ -74,7 +74,7 @@ class _Decoder(pvl.decoder.OmniDecoder):
     then dateutil) is only tried on values that can be one: digits around ``-`` or ``:``.
     Every other value of a label went through it (half of a cube's parse time)."""
 
-    def decode_datetime(self, value: str):  # type: ignore[no-untyped-def]
+    def decode_datetime(self, value: str) -> Any:
         if not _DATEISH.search(value):
             raise ValueError(f"{value!r} is not a date or time")
         return super().decode_datetime(value)

@@ -87,8 +87,15 @@ def truth_file(
         return _truth_file(dem, out_path, lander, definition, shadow_path, step_deg, tile, progress)
 
 
-def _truth_file(  # type: ignore[no-untyped-def]
-    dem: DemSource, out_path, lander, definition, shadow_path, step_deg, tile, progress
+def _truth_file(
+    dem: DemSource,
+    out_path: str | Path,
+    lander: LanderProfile,
+    definition: str,
+    shadow_path: str | Path | None,
+    step_deg: float,
+    tile: int,
+    progress: Callable[[int, int], None] | None,
 ) -> TruthSummary:
     gsd = metric_spacing(dem)
     try:

@@ -220,3 +220,21 @@ def test_the_0_1_names_still_import_with_a_deprecation_warning(
     target = importlib.import_module(new)
     for n in names:
         assert getattr(alias, n) is getattr(target, n)
+
+
+def test_type_ignore_only_where_numba_needs_it() -> None:
+    """mypy runs with ``disallow_untyped_defs`` and ``warn_unused_ignores``; the only
+    exemptions are numba kernels (typed by their signatures at compile time) and numba's own
+    untyped module attributes."""
+    loose = []
+    for m, p in MODULES.items():
+        text = p.read_text(encoding="utf-8")
+        kernels = {
+            node.lineno
+            for node in ast.walk(ast.parse(text))
+            if isinstance(node, ast.FunctionDef) and _is_numba(node)
+        }
+        for i, line in enumerate(text.splitlines(), start=1):
+            if "type: ignore" in line and i not in kernels and "numba." not in line:
+                loose.append(f"{m}:{i}: {line.strip()}")
+    assert not loose, loose

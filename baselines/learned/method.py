@@ -199,7 +199,7 @@ class Learned:
         inside = np.zeros(p.shape, bool)
         inside[m : p.shape[0] - m, m : p.shape[1] - m] = True
         p = np.where(inside, p, 0.0).astype(np.float32)
-        land = p_safe_map(p, scene.gsd_m, lander.dispersion_sigma_m)  # type: ignore[arg-type]
+        land = p_safe_map(p, scene.gsd_m, lander.dispersion_sigma_m)
         score = np.where(inside, land, -np.inf)
         sep = 3.0 * lander.dispersion_sigma_m / scene.gsd_m
         return Detection(

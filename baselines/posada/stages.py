@@ -89,8 +89,8 @@ class SuperpixelStats:
 
 
 def superpixel_stats(
-    work: NDArray[np.float32], work_labels: NDArray[np.int32], full_shape
-) -> SuperpixelStats:  # type: ignore[no-untyped-def]
+    work: NDArray[np.float32], work_labels: NDArray[np.int32], full_shape: tuple[int, int]
+) -> SuperpixelStats:
     """Mean, size and centroid of every superpixel (sec. 4.1.2), from the SLICO working frame.
 
     The working frame is an area average of the enhanced frame, so means are the same
@@ -174,7 +174,7 @@ class Quadtree:
         return out
 
 
-def _pool2(a: NDArray[np.float32], op) -> NDArray[np.float32]:  # type: ignore[no-untyped-def]
+def _pool2(a: NDArray[np.float32], op: Callable[..., Any]) -> NDArray[np.float32]:
     """2 x 2 block reduction with ``op`` (np.maximum / np.minimum); odd sizes repeat the edge."""
     if a.shape[0] % 2 or a.shape[1] % 2:
         a = np.pad(a, ((0, a.shape[0] % 2), (0, a.shape[1] % 2)), mode="edge")

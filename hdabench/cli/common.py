@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import Any
+from typing import Any, NoReturn
 
 from hdabench.util.errors import InputError
 
@@ -28,7 +28,7 @@ class Parser(argparse.ArgumentParser):
         kwargs.setdefault("formatter_class", Help)
         super().__init__(*args, **kwargs)
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise InputError(message)
 
 

@@ -356,7 +356,7 @@ class TileDataset:
             raise InputError("TileDataset.torch() needs PyTorch (pip install torch)") from None
         outer = self
 
-        class _Torch(Dataset):  # type: ignore[misc, type-arg]
+        class _Torch(Dataset[Any]):
             def __len__(self) -> int:
                 return len(outer)
 

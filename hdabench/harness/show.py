@@ -8,6 +8,7 @@ has a scale bar.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -15,12 +16,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Rectangle
+from numpy.typing import NDArray
 
+from hdabench.methods.contract import Site
 from hdabench.model.scene import Scene
 from hdabench.util.figure import save_figure
 
 
-def _scale_bar(ax, gsd_m: float, shape: tuple[int, int]) -> None:  # type: ignore[no-untyped-def]
+def _scale_bar(ax: Any, gsd_m: float, shape: tuple[int, int]) -> None:
     width_m = shape[1] * gsd_m
     bar_m = 10 ** np.floor(np.log10(width_m / 4))
     bar_m *= 5 if width_m / bar_m >= 20 else (2 if width_m / bar_m >= 8 else 1)
@@ -39,7 +42,9 @@ def _scale_bar(ax, gsd_m: float, shape: tuple[int, int]) -> None:  # type: ignor
     )
 
 
-def hillshade(dem_m: np.ndarray, gsd_m: float, azimuth_deg: float = 315.0, elevation_deg: float = 45.0):  # type: ignore[no-untyped-def]
+def hillshade(
+    dem_m: NDArray[np.floating], gsd_m: float, azimuth_deg: float = 315.0, elevation_deg: float = 45.0
+) -> NDArray[np.float64]:
     """Lambertian hillshade in [0, 1] of a DEM for display."""
     from hdabench.render.photometry import sun_vector, surface_normals
 
@@ -97,7 +102,9 @@ def show_scene(scene: Scene, out: str | Path) -> Path:
     return save_figure(fig, out, dpi=90)
 
 
-def show_detection(scene: Scene, safety: np.ndarray, sites: tuple, method: str, out: str | Path) -> Path:  # type: ignore[type-arg]
+def show_detection(
+    scene: Scene, safety: NDArray[np.floating], sites: tuple[Site, ...], method: str, out: str | Path
+) -> Path:
     """Two panels: a method's safety map and sites, next to the truth, on the scene image."""
     t = scene.truth
     fig, axes = plt.subplots(1, 2, figsize=(14, 7.4), constrained_layout=True)

@@ -29,7 +29,9 @@ Gaussian of sigma = sqrt(2 kappa t) equals diffusing the whole surface.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -157,7 +159,13 @@ def cumulative(pop: CraterPopulation, d_m: NDArray[np.floating] | float) -> NDAr
     return out
 
 
-def sample_diameters(cum, d_min: float, d_max: float, area_m2: float, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+def sample_diameters(
+    cum: Callable[[NDArray[np.float64]], Any],
+    d_min: float,
+    d_max: float,
+    area_m2: float,
+    rng: np.random.Generator,
+) -> NDArray[np.float64]:
     """Poisson number and inverse-transform diameters from a cumulative SFD ``cum(D)``.
 
     Returns diameters (m) with D in [d_min, d_max); expected count
@@ -185,7 +193,9 @@ def pike_rim_height_m(d_m: NDArray[np.floating] | float) -> NDArray[np.float64]:
     return 1000.0 * 0.036 * fm.power(np.asarray(d_m, dtype=np.float64) / 1000.0, 1.014)
 
 
-def crater_profile(r_over_R: NDArray[np.floating], depth: float, rim: float, floor_frac: float):  # type: ignore[no-untyped-def]
+def crater_profile(
+    r_over_R: NDArray[np.floating], depth: float, rim: float, floor_frac: float
+) -> NDArray[np.float64]:
     """Height (m) of a fresh crater relative to the pre-impact surface at r / R."""
     x = np.asarray(r_over_R, dtype=np.float64)
     f = floor_frac

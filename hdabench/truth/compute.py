@@ -162,7 +162,9 @@ def compute_truth(
     return truth_padded(zp, lander, grid, definition, sp, step_deg)
 
 
-def _disk_plane(zf: NDArray[np.float32], grid: FootprintGrid):  # type: ignore[no-untyped-def]
+def _disk_plane(
+    zf: NDArray[np.float32], grid: FootprintGrid
+) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
     """Least-squares plane (c, a, b) at every inner centre, float32, per pixel units."""
     h = grid.halo
     disk = disk_mask(grid.radius_px).astype(np.float64)
@@ -183,7 +185,7 @@ def _disk_plane(zf: NDArray[np.float32], grid: FootprintGrid):  # type: ignore[n
     return c.astype(np.float32), a.astype(np.float32), b.astype(np.float32)
 
 
-def _plane(zf: NDArray[np.float32], grid: FootprintGrid):  # type: ignore[no-untyped-def]
+def _plane(zf: NDArray[np.float32], grid: FootprintGrid) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     half_w = disk_row_halfwidths(grid.radius_px)
     c, a, b = _disk_plane(zf, grid)
     resid = np.empty_like(c)
@@ -194,7 +196,9 @@ def _plane(zf: NDArray[np.float32], grid: FootprintGrid):  # type: ignore[no-unt
     return slope.astype(np.float32), rough.astype(np.float32)
 
 
-def _pads(zf: NDArray[np.float32], grid: FootprintGrid, step_deg: float, worst_tie: bool = False):  # type: ignore[no-untyped-def]
+def _pads(
+    zf: NDArray[np.float32], grid: FootprintGrid, step_deg: float, worst_tie: bool = False
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     h = grid.halo
     lay = pad_layout(grid.radius_px, grid.pad_radius_px, grid.n_pads, step_deg)
     half_w = disk_row_halfwidths(grid.radius_px)

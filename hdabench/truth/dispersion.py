@@ -30,8 +30,12 @@ def _check(gsd_m: float, sigma_m: float) -> None:
         raise InputError(f"dispersion sigma must be >= 0 m, got {sigma_m}")
 
 
-def p_safe_map(safe: NDArray[np.bool_], gsd_m: float, sigma_m: float) -> NDArray[np.float32]:
-    """P(safe landing) for every aim point of the grid (float32 in [0, 1])."""
+def p_safe_map(
+    safe: NDArray[np.bool_] | NDArray[np.floating], gsd_m: float, sigma_m: float
+) -> NDArray[np.float32]:
+    """P(safe landing) for every aim point of the grid (float32 in [0, 1]): the truth's
+    ``safe`` mask, or a probability map of safety (a learned detector's), integrated over
+    the dispersion."""
     _check(gsd_m, sigma_m)
     s = np.asarray(safe, dtype=np.float64)
     if sigma_m == 0:
