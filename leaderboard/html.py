@@ -33,6 +33,7 @@ from hdabench.datasets.verify import check_scene_json, check_suite_meta
 from hdabench.leaderboard.tables import (
     INFO_HEAD,
     GroupKey,
+    Row,
     _groups,
     _label,
     _metrics_of,
@@ -91,12 +92,12 @@ def _png(fig: Any, jpeg: bool = False) -> str:
     return f"data:image/{fmt};base64," + base64.b64encode(buf.getvalue()).decode()
 
 
-def _scenes(r: dict[str, Any]) -> Any:
+def _scenes(r: Row) -> Any:
     """The run's per-scene table (None if it has none), read once per page (the table, the
     breakdowns and the gallery all use it; callers never modify it)."""
     import pandas as pd
 
-    path = r["_path"]
+    path = r.path
     if path not in _TABLES:
         f = Path(path) / "scenes.csv"
         _TABLES[path] = (
@@ -110,15 +111,15 @@ def _scenes(r: dict[str, Any]) -> Any:
 _TABLES: dict[str, Any] = {}  # scenes.csv by run folder, for the page being rendered
 
 
-def _suite_scenes(r: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    folder = (r.get("_run", {}).get("suite") or {}).get("folder")
+def _suite_scenes(r: Row) -> dict[str, dict[str, Any]]:
+    folder = r.run.suite.folder if r.run else None
     f = Path(folder) / "suite.json" if folder else None
     if f is None or not f.is_file():
         return {}
     try:
         meta = json.loads(f.read_text(encoding="utf-8"))
         check_suite_meta(f.parent, meta)
-        if meta.get("sha256") != (r.get("_run", {}).get("suite") or {}).get("sha256"):
+        if r.run is None or meta.get("sha256") != r.run.suite.sha256:
             return {}  # the folder now holds another suite than the run scored
         return {s["id"]: s for s in meta.get("scenes", [])}
     except (ValueError, KeyError, TypeError, IntegrityError):
@@ -142,15 +143,16 @@ def _href(target: Path, out_dir: Path | None) -> str:
     return Path(os.path.relpath(target.resolve(), out_dir.resolve())).as_posix()
 
 
-def _command(r: dict[str, Any]) -> str:
-    run = r.get("_run", {})
-    m, s = run.get("method", {}), run.get("suite", {})
-    folder, name = s.get("folder"), str(s.get("name") or r.get("suite"))
+def _command(r: Row) -> str:
+    run = r.run
+    folder = run.suite.folder if run else None
+    name = str((run.suite.name if run else None) or r.get("suite"))
+    track = run.track if run else "2d"
     # a suite in a data dir is named, so the command works on the reader's machine too
     in_data_dir = folder is not None and Path(folder).name == name and Path(folder).parent.name == "suites"
     parts = [
         "hdabench eval",
-        shlex.quote(str(m.get("spec") or r.get("method"))),
+        shlex.quote(str((run.method.spec if run else None) or r.get("method"))),
         "--suite",
         shlex.quote(name if in_data_dir or folder is None else str(folder)),
     ]
@@ -158,12 +160,13 @@ def _command(r: dict[str, Any]) -> str:
         "--split",
         str(r.get("split")),
         "--run",
-        str(run.get("run") or Path(r["_path"]).name.removesuffix(f"-{run.get('track')}")),
+        str((run.run if run else None) or Path(r.path).name.removesuffix(f"-{run.track if run else None}")),
     ]
-    if run.get("track", "2d") != "2d":
-        parts += ["--track", str(run["track"])]
-    if (run.get("lidar") or {}).get("name"):
-        parts += ["--lidar", str(run["lidar"]["name"])]
+    if track != "2d":
+        parts += ["--track", str(track)]
+    lidar = (run.lidar if run else None) or {}
+    if lidar.get("name"):
+        parts += ["--lidar", str(lidar["name"])]
     for k, v in sorted(changed_params(r).items()):
         parts.append("--param " + shlex.quote(f"{k}={_param_text(v)}"))
     return " ".join(parts)
@@ -180,7 +183,7 @@ def _param_text(v: Any) -> str:
     return json.dumps(v)
 
 
-def _table(g: list[dict[str, Any]], defs: list[Any], cis: dict[str, tuple[float, float]]) -> str:
+def _table(g: list[Row], defs: list[Any], cis: dict[str, tuple[float, float]]) -> str:
     head = [*INFO_HEAD, *(_label(d) for d in defs)]
     cells = _table_rows(g, defs)
     out = ["<table class='sortable'><thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head)]
@@ -197,8 +200,8 @@ def _table(g: list[dict[str, Any]], defs: list[Any], cis: dict[str, tuple[float,
                 d = defs[i - len(INFO_HEAD)]
                 x = r.get(d.name)
                 v = repr(float(x)) if isinstance(x, int | float) and np.isfinite(x) else None
-                if d.name == "p_safe_top1" and r["_path"] in cis:
-                    lo, hi = cis[r["_path"]]
+                if d.name == "p_safe_top1" and r.path in cis:
+                    lo, hi = cis[r.path]
                     c = f"{c} [{lo:.3f}, {hi:.3f}]"
             attr = f" data-v='{v}'" if v is not None else ""
             tds.append(f"<td{attr}>{html.escape(c)}</td>")
@@ -207,7 +210,7 @@ def _table(g: list[dict[str, Any]], defs: list[Any], cis: dict[str, tuple[float,
     return "".join(out)
 
 
-def _breakdowns(g: list[dict[str, Any]]) -> str:
+def _breakdowns(g: list[Row]) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -229,7 +232,7 @@ def _breakdowns(g: list[dict[str, Any]]) -> str:
             t = t.assign(terrain=[str(meta.get(s, {}).get("terrain", "?")) for s in t["scene"]])
             vals = [t[t["terrain"] == k][metric].mean() for k in terrains]
             rows.append(
-                f"<tr><td>{html.escape(str(r['method']))} ({html.escape(Path(r['_path']).name)})</td>"
+                f"<tr><td>{html.escape(str(r['method']))} ({html.escape(Path(r.path).name)})</td>"
                 + "".join(f"<td data-v='{v!r}'>{v:.3f}</td>" for v in vals)
                 + "</tr>"
             )
@@ -241,7 +244,7 @@ def _breakdowns(g: list[dict[str, Any]]) -> str:
         t = tables[id(r)]
         if t is None:
             continue
-        label = f"{r['method']} ({Path(r['_path']).name})"
+        label = f"{r['method']} ({Path(r.path).name})"
         t = t.assign(sun=[meta.get(s, {}).get("sun_elevation_deg", np.nan) for s in t["scene"]])
         by = t.groupby("sun")[["p_safe_top1", "false_safe_rate"]].mean()
         axes[0].plot(by.index, by["p_safe_top1"], "o-", label=label)
@@ -264,30 +267,31 @@ def _breakdowns(g: list[dict[str, Any]]) -> str:
     return "".join(parts)
 
 
-def _runs(g: list[dict[str, Any]], out_dir: Path | None) -> str:
+def _runs(g: list[Row], out_dir: Path | None) -> str:
     items = []
     for r in g:
-        run = r.get("_run", {})
-        folder = Path(r["_path"])
+        run = r.run
+        folder = Path(r.path)
         links = " ".join(
             f"<a href='{html.escape(_href(folder / n, out_dir))}'>{n}</a>"
             for n in ("run.json", "scenes.csv")
             if (folder / n).is_file()
         )
-        pk = ", ".join(f"{k} {v}" for k, v in (run.get("packages") or {}).items())
-        params = json.dumps((run.get("method") or {}).get("params") or {})
-        git = str(run.get("git") or "?")[:12]
+        pk = ", ".join(f"{k} {v}" for k, v in (run.packages if run else {}).items())
+        params = json.dumps(run.method.params if run else {})
+        git = str((run.git if run else None) or "?")[:12]
+        date = (run.date if run else None) or "?"
         title = f"{r.get('method')} / {folder.name}"
         items.append(
             f"<li><b>{html.escape(title)}</b> version {html.escape(str(r.get('method_version')))}, "
-            f"parameters <code>{html.escape(params)}</code>, date {html.escape(str(run.get('date', '?')))}, "
+            f"parameters <code>{html.escape(params)}</code>, date {html.escape(str(date))}, "
             f"git {html.escape(git)}, packages {html.escape(pk)}; {links}"
             f"<br>reproduce: <code>{html.escape(_command(r))}</code></li>"
         )
     return "<ul>" + "".join(items) + "</ul>"
 
 
-def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
+def _gallery(g: list[Row], method: str | None) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -300,8 +304,8 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
     if not pick:
         return ""
     r = pick[0]
-    maps = Path(r["_path"]) / "maps"
-    folder = (r.get("_run", {}).get("suite") or {}).get("folder")
+    maps = Path(r.path) / "maps"
+    folder = r.run.suite.folder if r.run else None
     t = _scenes(r)
     if t is None or folder is None or not maps.is_dir():
         return f"<p>No gallery for {html.escape(str(r['method']))}: its run has no saved maps.</p>"
@@ -336,7 +340,7 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
         )
         img = f"<img alt='{html.escape(sid)}' src='{_png(fig, jpeg=True)}'>"
         cards.append(f"<figure>{img}<figcaption>{html.escape(caption)}</figcaption></figure>")
-    name = html.escape(f"{r['method']} / {Path(r['_path']).name}")
+    name = html.escape(f"{r['method']} / {Path(r.path).name}")
     note = (
         f"<p class='note'>Not drawn: {html.escape(', '.join(changed))} (the scene on disk is not the "
         "one the run scored: hdabench verify says what differs).</p>"
@@ -346,12 +350,12 @@ def _gallery(g: list[dict[str, Any]], method: str | None) -> str:
     return f"<h4>Gallery: {name}</h4>{note}<div class='gallery'>" + "".join(cards) + "</div>"
 
 
-def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, gallery: str | None = None) -> str:
+def render_html(rows: list[Row], out: str | Path | None = None, gallery: str | None = None) -> str:
     """The page (module docstring); links are relative to ``out``'s folder when given."""
     _TABLES.clear()
     out_dir = Path(out).parent if out is not None else None
     body = ["<h1>hdabench leaderboard</h1>"]
-    groups: dict[GroupKey, list[dict[str, Any]]] = _groups(rows)
+    groups: dict[GroupKey, list[Row]] = _groups(rows)
     toc = "".join(
         f"<li><a href='#group-{i}'>{html.escape(key.title(group_sha256(g)))}</a> "
         f"({len(g)} run{'s' if len(g) != 1 else ''})</li>"
@@ -365,7 +369,7 @@ def render_html(rows: list[dict[str, Any]], out: str | Path | None = None, galle
         for r in g:
             t = _scenes(r)
             if t is not None and "p_safe_top1" in t:
-                cis[r["_path"]] = bootstrap_ci(t["p_safe_top1"].to_numpy(np.float64))
+                cis[r.path] = bootstrap_ci(t["p_safe_top1"].to_numpy(np.float64))
                 n_scenes = max(n_scenes, len(t))
         body.append(f"<h2 id='group-{i}'>{html.escape(key.title(group_sha256(g)))}</h2>")
         if n_scenes and n_scenes < FEW_SCENES:

@@ -4,10 +4,9 @@ self-contained HTML page (:mod:`.html`)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 from hdabench.leaderboard.html import render_html
-from hdabench.leaderboard.tables import collect, render_csv, render_md
+from hdabench.leaderboard.tables import Row, collect, render_csv, render_md
 from hdabench.util.errors import InputError
 
 FORMATS = ("md", "html", "csv")
@@ -15,7 +14,7 @@ __all__ = ["FORMATS", "collect", "render"]
 
 
 def render(
-    rows: list[dict[str, Any]], fmt: str = "md", out: str | Path | None = None, gallery: str | None = None
+    rows: list[Row], fmt: str = "md", out: str | Path | None = None, gallery: str | None = None
 ) -> str:
     """The leaderboard as Markdown, HTML (one self-contained page; links relative to ``out``,
     a gallery of method ``gallery``) or CSV text."""

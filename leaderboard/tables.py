@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hdabench.harness.record import RunRecord
 from hdabench.metrics import hda_v1, recon_v1
 from hdabench.util.errors import InputError
 
@@ -44,20 +45,29 @@ def _ordered(defs: tuple[hda_v1.MetricDef, ...]) -> list[hda_v1.MetricDef]:
     return first + [d for d in defs if d not in first]
 
 
-def collect(paths: list[str | Path]) -> list[dict[str, Any]]:
+class Row(dict[str, Any]):
+    """One run on the leaderboard: its ``summary.json`` (the dict itself), its run record
+    (``run``: :class:`~hdabench.harness.record.RunRecord`, None when the folder has no
+    run.json) and its folder (``path``)."""
+
+    def __init__(self, summary: dict[str, Any], run: RunRecord | None, path: str) -> None:
+        super().__init__(summary)
+        self.run = run
+        self.path = path
+
+
+def collect(paths: list[str | Path]) -> list[Row]:
     """All run summaries under ``paths`` (folders searched recursively, or summary files),
-    each with its run.json under ``_run`` (empty when there is none) and folder ``_path``."""
+    each with its run record and folder (:class:`Row`)."""
     out = []
     for p in map(Path, paths):
         if not p.exists():
             raise InputError(f"{p}: no such results folder or file")
         files = [p] if p.is_file() else sorted(p.rglob("summary.json"))
         for f in files:
-            s = _read_json(f)
             run_json = f.parent / "run.json"
-            s["_run"] = _read_json(run_json) if run_json.exists() else {}
-            s["_path"] = str(f.parent)
-            out.append(s)
+            run = RunRecord.from_dict(_read_json(run_json)) if run_json.exists() else None
+            out.append(Row(_read_json(f), run, str(f.parent)))
     if not out:
         raise InputError(f"no summary.json under {', '.join(map(str, paths))}; run hdabench eval first")
     return out
@@ -100,13 +110,12 @@ def _is_sha256(text: str) -> bool:
     return len(text) == 64 and all(c in "0123456789abcdef" for c in text)
 
 
-def suite_sha256(r: dict[str, Any]) -> str:
+def suite_sha256(r: Row) -> str:
     """The sha256 of the suite a row was scored on."""
-    run = r.get("_run", {})
-    return str(r.get("suite_sha256") or run.get("suite", {}).get("sha256") or "?")
+    return str(r.get("suite_sha256") or (r.run.suite.sha256 if r.run else None) or "?")
 
 
-def suite_identity(r: dict[str, Any]) -> str:
+def suite_identity(r: Row) -> str:
     """What a row's suite *is*: for a suite built from a definition (``hdabench build``; its
     name is the definition's, with ``-seedS`` / ``-framesN`` for other draws), that
     definition and the generator version, so a build whose bits differ on another CPU or
@@ -114,50 +123,49 @@ def suite_identity(r: dict[str, Any]) -> str:
     sweep variant, whose options are not in its name, the content sha256."""
     from hdabench.datasets.catalog import SUITES
 
-    s = r.get("_run", {}).get("suite") or {}
-    name = str(r.get("suite") or s.get("name") or "?")
-    base = str(s.get("built_from") or re.sub(r"(-seed-?\d+|-frames\d+)+$", "", name))
-    generator = s.get("generator")
+    s = r.run.suite if r.run else None
+    name = str(r.get("suite") or (s.name if s else None) or "?")
+    base = str((s.built_from if s else None) or re.sub(r"(-seed-?\d+|-frames\d+)+$", "", name))
+    generator = s.generator if s else None
     built = base in SUITES and generator in (None, "hdabench.synth")
-    version = s.get("generator_version")
+    version = s.generator_version if s else None
     return f"{name}, generator {version or '?'}" if built else suite_sha256(r)
 
 
-def _key(r: dict[str, Any]) -> GroupKey:
-    run = r.get("_run", {})
-    track = str(run.get("track") or "2d")
-    lidar = (run.get("lidar") or {}).get("name")
-    seed = (run.get("seeds") or {}).get("suite")
+def _key(r: Row) -> GroupKey:
+    track = (r.run.track if r.run else None) or "2d"
+    lidar = ((r.run.lidar if r.run else None) or {}).get("name")
+    seed = (r.run.seeds if r.run else {}).get("suite")
     return GroupKey(
         str(r.get("suite", "?")),
         suite_identity(r),
         str(r.get("split", "?")),
         f"{track} ({lidar})" if lidar else track,
         str(r.get("metrics_version", "?")),
-        str(r.get("metrics_signature") or run.get("metrics", {}).get("signature") or "?"),
-        str(run.get("truth_definition") or ""),
+        str(r.get("metrics_signature") or (r.run.metrics if r.run else {}).get("signature") or "?"),
+        str((r.run.truth_definition if r.run else None) or ""),
         "" if seed is None else str(seed),
     )
 
 
-def group_sha256(g: list[dict[str, Any]]) -> str:
+def group_sha256(g: list[Row]) -> str:
     """The suite sha256 most of a group's complete rows were scored on (ties: the best row's)."""
     shas = [suite_sha256(r) for r in g if not is_partial(r)] or [suite_sha256(r) for r in g]
     return max(dict.fromkeys(shas), key=shas.count)
 
 
-def bits_differ(r: dict[str, Any], g: list[dict[str, Any]]) -> bool:
+def bits_differ(r: Row, g: list[Row]) -> bool:
     """A row scored on other bits of its group's suite definition than the group's."""
     return suite_sha256(r) != group_sha256(g)
 
 
-def bits_note(g: list[dict[str, Any]]) -> str:
+def bits_note(g: list[Row]) -> str:
     """A line per row whose suite bits differ from its group's, saying how far its layers
     differ where both suite folders are here (:func:`hdabench.datasets.verify.layer_differences`)."""
     from hdabench.datasets.verify import layer_differences
 
     ref = group_sha256(g)
-    folder_of = {suite_sha256(r): (r.get("_run", {}).get("suite") or {}).get("folder") for r in g}
+    folder_of = {suite_sha256(r): r.run.suite.folder if r.run else None for r in g}
     lines = []
     for r in g:
         if not bits_differ(r, g):
@@ -170,7 +178,7 @@ def bits_note(g: list[dict[str, Any]]) -> str:
             else "the layers could not be compared here (both suite folders are needed)"
         )
         lines.append(
-            f"{BITS_MARK} {r.get('method')} / {Path(r['_path']).name}: scored on suite sha256 "
+            f"{BITS_MARK} {r.get('method')} / {Path(r.path).name}: scored on suite sha256 "
             f"{suite_sha256(r)[:12]}, not the group's {ref[:12]}: the same definition built with "
             f"other bits (another CPU or software stack); {how}"
         )
@@ -180,10 +188,10 @@ def bits_note(g: list[dict[str, Any]]) -> str:
 BITS_MARK = "⚠"
 
 
-def is_partial(r: dict[str, Any]) -> bool:
+def is_partial(r: Row) -> bool:
     """A run of part of its split (``--limit``), or one that did not finish."""
-    run = r.get("_run", {})
-    return bool(r.get("partial")) or bool(run.get("partial")) or run.get("complete") is False
+    run = r.run
+    return bool(r.get("partial")) or (run is not None and (bool(run.partial) or run.complete is False))
 
 
 _DEFAULTS: dict[str, dict[str, Any] | None] = {}
@@ -201,12 +209,11 @@ def _defaults(spec: str) -> dict[str, Any] | None:
     return _DEFAULTS[spec]
 
 
-def changed_params(r: dict[str, Any]) -> dict[str, Any]:
+def changed_params(r: Row) -> dict[str, Any]:
     """The run's parameters that differ from its method's defaults (all of them when the
     defaults are unknown)."""
-    method = r.get("_run", {}).get("method", {})
-    params = dict(method.get("params") or {})
-    spec = method.get("spec")
+    params = dict(r.run.method.params) if r.run else {}
+    spec = r.run.method.spec if r.run else None
     base = _defaults(str(spec)) if spec else None
     if base is None:
         return params
@@ -227,9 +234,9 @@ def _group_order(key: GroupKey) -> tuple[str, int, int, str]:
     )
 
 
-def _groups(rows: list[dict[str, Any]]) -> dict[GroupKey, list[dict[str, Any]]]:
+def _groups(rows: list[Row]) -> dict[GroupKey, list[Row]]:
     """Rows by group, the groups of a suite in track order (2d first), then split order."""
-    groups: dict[GroupKey, list[dict[str, Any]]] = {}
+    groups: dict[GroupKey, list[Row]] = {}
     for r in rows:
         groups.setdefault(_key(r), []).append(r)
     for g in groups.values():
@@ -237,12 +244,12 @@ def _groups(rows: list[dict[str, Any]]) -> dict[GroupKey, list[dict[str, Any]]]:
     return dict(sorted(groups.items(), key=lambda kv: _group_order(kv[0])))
 
 
-def _num(r: dict[str, Any], key: str, default: float) -> float:
+def _num(r: Row, key: str, default: float) -> float:
     v = r.get(key)
     return float(v) if isinstance(v, int | float) else default
 
 
-def _metrics_of(g: list[dict[str, Any]]) -> list[hda_v1.MetricDef]:
+def _metrics_of(g: list[Row]) -> list[hda_v1.MetricDef]:
     defs = list(hda_v1.METRICS)
     if any(recon_v1.VERSION in r.get("metric_groups", ()) for r in g):
         defs += list(recon_v1.METRICS)
@@ -259,16 +266,16 @@ def _fmt(v: Any, d: hda_v1.MetricDef) -> str:
     return f"{v:.2f}" if d.unit == "m" and not d.name.startswith("dem_") else f"{v:.3f}"
 
 
-def _params_text(r: dict[str, Any], limit: int = 80) -> str:
+def _params_text(r: Row, limit: int = 80) -> str:
     text = ", ".join(f"{k}={json.dumps(v)}" for k, v in sorted(changed_params(r).items()))
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _info_cells(r: dict[str, Any], rank: str, flag: bool = False) -> list[str]:
+def _info_cells(r: Row, rank: str, flag: bool = False) -> list[str]:
     return [
         rank,
         str(r.get("method", "?")),
-        Path(r["_path"]).name + (f" {BITS_MARK}" if flag else ""),
+        Path(r.path).name + (f" {BITS_MARK}" if flag else ""),
         str(r.get("method_version", "")),
         _params_text(r) or "defaults",
         str(r.get("n_scenes", "")),
@@ -279,7 +286,7 @@ def _info_cells(r: dict[str, Any], rank: str, flag: bool = False) -> list[str]:
 INFO_HEAD = ["rank", "method", "run", "version", "parameters", "scenes", "failed"]
 
 
-def _table_rows(g: list[dict[str, Any]], defs: list[hda_v1.MetricDef]) -> list[list[str]]:
+def _table_rows(g: list[Row], defs: list[hda_v1.MetricDef]) -> list[list[str]]:
     rows, rank = [], 0
     for r in g:
         if is_partial(r):
@@ -291,7 +298,7 @@ def _table_rows(g: list[dict[str, Any]], defs: list[hda_v1.MetricDef]) -> list[l
     return rows
 
 
-def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
+def _csv(groups: dict[GroupKey, list[Row]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     names = [d.name for d in _ordered(tuple(hda_v1.METRICS) + tuple(recon_v1.METRICS))] + [
@@ -338,20 +345,20 @@ def _csv(groups: dict[GroupKey, list[dict[str, Any]]]) -> str:
                     "" if part else rank,
                     part,
                     r.get("method"),
-                    Path(r["_path"]).name,
+                    Path(r.path).name,
                     r.get("method_version"),
                     json.dumps(changed_params(r), sort_keys=True),
                     r.get("n_scenes"),
                     r.get("n_failed"),
                     *[repr(float(r[n])) if isinstance(r.get(n), int | float) else "" for n in names],
-                    r["_path"],
+                    r.path,
                     not bits_differ(r, g),
                 ]
             )
     return buf.getvalue()
 
 
-def render_md(rows: list[dict[str, Any]]) -> str:
+def render_md(rows: list[Row]) -> str:
     """The leaderboard as Markdown: one table per group of comparable runs."""
     parts = []
     for key, g in _groups(rows).items():
@@ -371,6 +378,6 @@ def render_md(rows: list[dict[str, Any]]) -> str:
     return "\n".join(parts) + "\n"
 
 
-def render_csv(rows: list[dict[str, Any]]) -> str:
+def render_csv(rows: list[Row]) -> str:
     """The leaderboard as CSV: one line per run, its group's columns first."""
     return _csv(_groups(rows))

@@ -111,21 +111,25 @@ def test_the_reproduce_command_runs_where_the_reader_is() -> None:
     import shlex
 
     from hdabench.cli.common import parse_params as _parse_params
+    from hdabench.harness.record import RunRecord
     from hdabench.leaderboard.html import _command
+    from hdabench.leaderboard.tables import Row
 
     params = {"branches": "2d+3d", "seed": 4, "label": "3", "note": "two words"}
-    r = {
-        "method": "posada", "split": "val", "_path": "results/s/posada/val-b-sequence",
-        "_run": {"method": {"spec": "no.such:method", "params": params}, "track": "sequence",
-                 "suite": {"folder": "/home/me/.cache/hdabench/suites/synth-moon-v1",
-                           "name": "synth-moon-v1"}},
-    }  # fmt: skip
+
+    def row(suite: dict[str, str]) -> Row:
+        run = {"method": {"spec": "no.such:method", "params": params}, "track": "sequence", "suite": suite}
+        return Row(
+            {"method": "posada", "split": "val"}, RunRecord.from_dict(run), "results/s/posada/val-b-sequence"
+        )
+
+    r = row({"folder": "/home/me/.cache/hdabench/suites/synth-moon-v1", "name": "synth-moon-v1"})
     cmd = _command(r)
     assert "--suite synth-moon-v1 --split val --run val-b --track sequence" in cmd and "/home/me" not in cmd
     words = shlex.split(cmd)
     got = _parse_params([words[i + 1] for i, w in enumerate(words) if w == "--param"])
     assert got == params
-    r["_run"]["suite"] = {"folder": "/data/my ingest", "name": "ingest-x"}
+    r = row({"folder": "/data/my ingest", "name": "ingest-x"})
     assert "--suite '/data/my ingest'" in _command(r)  # an ingested folder keeps its path, quoted
 
 

@@ -46,7 +46,7 @@ class SuiteRecord:
 
     name: str
     sha256: str
-    folder: str
+    folder: str | None
     split: str
     generator_version: Any = None
     generator: Any = None
@@ -77,8 +77,8 @@ class RunRecord:
     executor: dict[str, Any] | None = None
     date: str | None = None
     finished: str | None = None
-    partial: bool = True
-    complete: bool = False
+    partial: bool | None = True  # None: a record that does not say (read from an older file)
+    complete: bool | None = False
 
     # ------------------------------------------------------------ identity
     def identity(self) -> dict[str, Any]:
@@ -139,7 +139,7 @@ class RunRecord:
             suite=SuiteRecord(
                 str(s.get("name", "")),
                 str(s.get("sha256", "")),
-                str(s.get("folder", "")),
+                s.get("folder"),
                 str(s.get("split", "")),
                 s.get("generator_version"),
                 s.get("generator"),
@@ -159,8 +159,8 @@ class RunRecord:
             executor=d.get("executor"),
             date=d.get("date"),
             finished=d.get("finished"),
-            partial=bool(d.get("partial", True)),
-            complete=bool(d.get("complete", False)),
+            partial=d.get("partial"),
+            complete=d.get("complete"),
         )
 
     @classmethod

@@ -1,1 +1,2 @@
-"""Nadir orthographic rendering: photometry, cast shadows and a sensor model."""
+"""Rendering: photometry, cast shadows, sensor noise, pinhole cameras, the nadir and
+perspective renderers, descent trajectories."""
