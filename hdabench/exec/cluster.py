@@ -42,7 +42,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from hdabench.exec.worker import call_method, pickled_result
+from hdabench.exec.worker import SceneOutcome, call_method, pickled_result
 from hdabench.methods.registry import import_for_unpickling, load_method
 from hdabench.util.errors import HdabenchError, InputError
 
@@ -79,7 +79,7 @@ def _method_here(key: str, spec: str, params: dict[str, Any], blob: bytes | None
 def _task(
     key: str, spec: str, params: dict[str, Any], blob: bytes | None, source: str | None, scene: Any
 ) -> bytes:
-    """One scene on a worker: the pickled ('ok'|'error', answer or reason, seconds)."""
+    """One scene on a worker: its pickled :class:`~hdabench.exec.worker.SceneOutcome`."""
     return pickled_result(call_method(_method_here(key, spec, params, blob, source), scene))
 
 
@@ -100,7 +100,7 @@ def run_on_cluster(
     jobs: Iterator[tuple[str, Any]],
     lm: Any,
     blob: bytes | None,
-    done: Callable[[str, str, Any, float], None],
+    done: Callable[[str, SceneOutcome], None],
     timeout_s: float | None,
     log: Callable[[str], None],
 ) -> dict[str, Any]:
@@ -148,18 +148,15 @@ def run_on_cluster(
             for fut in finished:
                 sid, _t0 = pending.pop(fut)
                 try:
-                    status, payload, t = pickle.loads(fut.result())
+                    outcome = pickle.loads(fut.result())
                 except KilledWorker:
-                    status, payload, t = "crashed", "method crashed: it killed every worker it ran on", 0.0
+                    outcome = SceneOutcome("crashed", "method crashed: it killed every worker it ran on", 0.0)
                 except FutureCancelledError:
                     continue
                 except Exception as err:  # the task failed outside the method (e.g. loading it)
-                    status, payload, t = (
-                        "error",
-                        f"the cluster could not run the method: {type(err).__name__}: {err}",
-                        0.0,
-                    )
-                done(sid, status, payload, t)
+                    reason = f"the cluster could not run the method: {type(err).__name__}: {err}"
+                    outcome = SceneOutcome("error", reason, 0.0)
+                done(sid, outcome)
                 submit()
             if timeout_s is not None:
                 now = time.perf_counter()
@@ -167,7 +164,8 @@ def run_on_cluster(
                     if now - t0 > timeout_s:
                         pending.pop(fut)
                         fut.cancel()
-                        done(sid, "timeout", f"timeout: the method ran past {timeout_s:g} s", timeout_s)
+                        reason = f"timeout: the method ran past {timeout_s:g} s"
+                        done(sid, SceneOutcome("timeout", reason, timeout_s))
                         submit()
         return {"kind": "dask", "scheduler": address, "workers": n}
     finally:

@@ -1,9 +1,10 @@
 """The worker side of an evaluation: a method loaded once per worker, called once per scene.
 
 :func:`call_method` times one call and turns whatever the method does (an answer, an
-exception, ``sys.exit``) into a result of its scene: ``(status, payload, seconds)`` with
-``status`` one of :data:`OUTCOMES`; :func:`pickled_result` makes that picklable for the trip
-back (the local pool and Dask tasks alike).
+exception, ``sys.exit``) into the :class:`SceneOutcome` of its scene; :func:`pickled_result`
+makes that picklable for the trip back (the local pool and Dask tasks alike). The pool and
+the cluster report a crashed worker and a time-out as outcomes too, so every caller meets
+one vocabulary (:data:`OUTCOMES`).
 """
 
 from __future__ import annotations
@@ -11,14 +12,31 @@ from __future__ import annotations
 import pickle
 import time
 import traceback
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from hdabench.methods.registry import import_for_unpickling, load_method
 
 # a scene's outcome, as the pool and the cluster report it: the method answered, raised,
 # took its worker down with it, or ran past the time limit
 OUTCOMES = ("ok", "error", "crashed", "timeout")
+Status = Literal["ok", "error", "crashed", "timeout"]
+
+
+@dataclass(frozen=True)
+class SceneOutcome:
+    """What became of one scene's method call: ``status`` (:data:`OUTCOMES`), ``payload``
+    (the method's answer when ``ok``, else the reason, one line) and the seconds it took."""
+
+    status: Status
+    payload: Any
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
 
 _WORKER: dict[str, Any] = {}
 
@@ -34,13 +52,13 @@ def worker_init(spec: str, params: dict[str, Any], blob: bytes | None, threads: 
     _WORKER["method"] = pickle.loads(blob) if blob is not None else load_method(spec, params).method
 
 
-def worker_run(scene: Any) -> tuple[str, Any, float]:
-    """Run the method on one scene: ('ok', Detection, seconds) or ('error', message, seconds)."""
+def worker_run(scene: Any) -> SceneOutcome:
+    """Run the loaded method on one scene (:func:`call_method`)."""
     return call_method(_WORKER["method"], scene)
 
 
-def call_method(method: Any, scene: Any) -> tuple[str, Any, float]:
-    """``method(scene)``, timed: ('ok', answer, seconds) or ('error', reason, seconds)."""
+def call_method(method: Any, scene: Any) -> SceneOutcome:
+    """``method(scene)``, timed: ``ok`` with the answer, or ``error`` with the reason."""
     t0 = time.perf_counter()
     try:
         out = method(scene)
@@ -48,16 +66,16 @@ def call_method(method: Any, scene: Any) -> tuple[str, Any, float]:
         dt = time.perf_counter() - t0
         tb = traceback.extract_tb(err.__traceback__)
         where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
-        return "error", f"method raised {type(err).__name__}: {err}{where}", dt
+        return SceneOutcome("error", f"method raised {type(err).__name__}: {err}{where}", dt)
     dt = time.perf_counter() - t0
-    return "ok", out, dt
+    return SceneOutcome("ok", out, dt)
 
 
-def pickled_result(result: tuple[str, Any, float]) -> bytes:
-    """A (status, answer, seconds) result as bytes; an answer that cannot be pickled becomes
-    an error of its scene (used by the local workers and by Dask tasks alike)."""
+def pickled_result(result: SceneOutcome) -> bytes:
+    """An outcome as bytes; an answer that cannot be pickled becomes an error of its scene
+    (used by the local workers and by Dask tasks alike)."""
     try:
         return pickle.dumps(result)
     except Exception as err:  # the answer itself is at fault
         reason = f"method returned an answer that cannot be pickled ({type(err).__name__}: {err})"
-        return pickle.dumps(("error", reason, result[2]))
+        return pickle.dumps(SceneOutcome("error", reason, result.seconds))

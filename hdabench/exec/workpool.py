@@ -30,10 +30,11 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from hdabench.exec.procs import die_with_parent
-from hdabench.exec.worker import pickled_result
+from hdabench.exec.worker import SceneOutcome, pickled_result
 from hdabench.util import interrupts
 
-Runner = Callable[[Any], tuple[str, Any, float]]
+Runner = Callable[[Any], SceneOutcome]
+Done = Callable[[str, SceneOutcome], None]
 STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}  # blocked while a worker starts
 
 
@@ -50,9 +51,9 @@ def _worker_main(
     except BaseException as err:
         tb = traceback.extract_tb(err.__traceback__)
         where = f" at {os.path.basename(tb[-1].filename)}:{tb[-1].lineno}" if tb else ""
-        conn.send_bytes(pickle.dumps(("init-error", f"{type(err).__name__}: {err}{where}", 0.0)))
+        conn.send_bytes(pickle.dumps(("init-error", f"{type(err).__name__}: {err}{where}")))
         return
-    conn.send_bytes(pickle.dumps(("ready", None, 0.0)))
+    conn.send_bytes(pickle.dumps(("ready", None)))
     while True:
         try:
             job = conn.recv()
@@ -150,16 +151,17 @@ class WorkerPool:
     def run(
         self,
         jobs: Iterator[tuple[str, Any]],
-        done: Callable[[str, str, Any, float], None],
+        done: Done,
     ) -> None:
-        """Run every ``(key, job)``; call ``done(key, status, payload, seconds)`` for each,
-        with status ``ok``, ``error`` (payload: the reason), ``timeout`` or ``crashed``."""
+        """Run every ``(key, job)``; call ``done(key, outcome)`` for each (a
+        :class:`~hdabench.exec.worker.SceneOutcome`: ``ok``, ``error``, ``timeout`` or
+        ``crashed``)."""
         queue = iter(jobs)
         nxt = next(queue, None)
-        finished: list[tuple[str, str, Any, float]] = []
+        finished: list[tuple[str, SceneOutcome]] = []
 
-        def keep(key: str, status: str, payload: Any, t: float) -> None:
-            finished.append((key, status, payload, t))
+        def keep(key: str, outcome: SceneOutcome) -> None:
+            finished.append((key, outcome))
 
         try:
             for _ in range(self.n):
@@ -178,9 +180,8 @@ class WorkerPool:
                     done(*item)
             if self.init_error is not None:
                 while nxt is not None:
-                    done(
-                        nxt[0], "error", f"the method could not be loaded in a worker: {self.init_error}", 0.0
-                    )
+                    reason = f"the method could not be loaded in a worker: {self.init_error}"
+                    done(nxt[0], SceneOutcome("error", reason, 0.0))
                     nxt = next(queue, None)
         finally:
             self.close()
@@ -201,7 +202,7 @@ class WorkerPool:
                 nxt = next(queue, None)
         return nxt
 
-    def _wait_once(self, done: Callable[[str, str, Any, float], None]) -> None:
+    def _wait_once(self, done: Done) -> None:
         now = time.perf_counter()
         timeout = 1.0
         if self.timeout_s is not None:
@@ -221,20 +222,20 @@ class WorkerPool:
             if kind == "conn" or (kind == "dead" and w.conn.poll()):
                 seen.add(id(w))
                 try:
-                    status, payload, t = pickle.loads(w.conn.recv_bytes())
+                    message = pickle.loads(w.conn.recv_bytes())
                 except (EOFError, OSError):
                     self._died(w, done)
                     continue
-                if status == "ready":
-                    w.ready = True
-                    self._early_deaths = 0
-                elif status == "init-error":
-                    self.init_error = str(payload)
-                    self._stop(w)
-                else:
+                if isinstance(message, SceneOutcome):
                     key, w.job = w.job, None
                     if key is not None:
-                        done(key, status, payload, t)
+                        done(key, message)
+                elif message[0] == "ready":  # the worker's control messages: (what, detail)
+                    w.ready = True
+                    self._early_deaths = 0
+                else:  # ("init-error", reason)
+                    self.init_error = str(message[1])
+                    self._stop(w)
                 continue
             seen.add(id(w))
             self._died(w, done)
@@ -244,10 +245,11 @@ class WorkerPool:
                 if w.job is not None and now - w.started > self.timeout_s:
                     key = w.job
                     self._stop(w)
-                    done(key, "timeout", f"timeout: the method ran past {self.timeout_s:g} s", self.timeout_s)
+                    reason = f"timeout: the method ran past {self.timeout_s:g} s"
+                    done(key, SceneOutcome("timeout", reason, self.timeout_s))
                     self._start()
 
-    def _died(self, w: _Worker, done: Callable[[str, str, Any, float], None]) -> None:
+    def _died(self, w: _Worker, done: Done) -> None:
         w.proc.join(5)
         key, t = w.job, time.perf_counter() - w.started
         reason = _exit_reason(w.proc)
@@ -258,5 +260,5 @@ class WorkerPool:
                 self.init_error = f"{reason} while loading the method, 3 times"
         if self.init_error is None:
             if key is not None:
-                done(key, "crashed", f"method crashed: {reason}", t)
+                done(key, SceneOutcome("crashed", f"method crashed: {reason}", t))
             self._start()

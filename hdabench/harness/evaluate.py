@@ -30,7 +30,7 @@ from hdabench import __version__
 from hdabench.datasets.suite_ref import SPLITS, SuiteRef, open_suite
 from hdabench.exec.procs import FolderLock, cpu_count, resolve_workers
 from hdabench.exec.start import start_context
-from hdabench.exec.worker import worker_init, worker_run
+from hdabench.exec.worker import SceneOutcome, worker_init, worker_run
 from hdabench.exec.workpool import WorkerPool
 from hdabench.harness.fitting import fitted_model, other_run_model
 from hdabench.harness.record import MethodRecord, RunRecord, SuiteRecord, git_hash, now_utc, package_versions
@@ -266,12 +266,11 @@ def _run_scenes(
             held[sid] = scene
             yield sid, plan.track.method_input(scene, plan.lm.needs_truth, profile)
 
-    def done(sid: str, status: str, payload: Any, t: float) -> None:
-        if status in ("crashed", "timeout"):
-            log(f"scene {sid}: {payload}")
+    def done(sid: str, outcome: SceneOutcome) -> None:
+        if outcome.status in ("crashed", "timeout"):
+            log(f"scene {sid}: {outcome.payload}")
         scene = held.pop(sid)
-        split = plan.suite.split_of(sid)
-        record_row(score_outcome(scene, split, status, payload, t, plan.scoring, maps_dir))
+        record_row(score_outcome(scene, plan.suite.split_of(sid), outcome, plan.scoring, maps_dir))
 
     if scheduler:
         from hdabench.exec.cluster import run_on_cluster  # dask.distributed: only when asked

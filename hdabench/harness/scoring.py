@@ -16,6 +16,7 @@ from typing import Any
 
 import pandas as pd
 
+from hdabench.exec.worker import SceneOutcome
 from hdabench.methods.contract import Detection, MethodOutputError, validate_detection
 from hdabench.metrics import hda_v1, recon_v1
 from hdabench.metrics.hda_v1 import MetricDef
@@ -115,14 +116,15 @@ def row(scene_id: str, split: str, status: str, reason: str, t: float, shape: tu
 
 
 def score_outcome(
-    scene: Scene, split: str, status: str, payload: Any, t: float, cfg: Scoring, maps_dir: Path | None
+    scene: Scene, split: str, outcome: SceneOutcome, cfg: Scoring, maps_dir: Path | None
 ) -> dict[str, Any]:
     """The row of one scene's outcome: an answer validated and scored (its thumbnail saved to
     ``maps_dir``), or a failure at the worst case with its reason."""
-    if status != "ok":
-        return row(scene.id, split, "failed", str(payload), t, scene.shape, cfg.worst())
+    t = outcome.seconds
+    if not outcome.ok:
+        return row(scene.id, split, "failed", str(outcome.payload), t, scene.shape, cfg.worst())
     try:
-        det = validate_detection(payload, scene.shape)
+        det = validate_detection(outcome.payload, scene.shape)
     except MethodOutputError as err:
         return row(scene.id, split, "failed", f"invalid output: {err}", t, scene.shape, cfg.worst())
     m = cfg.score(det, scene)
