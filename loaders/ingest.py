@@ -113,7 +113,7 @@ def ingest(
     the scenes are the same either way (:mod:`.ingest_scenes`). ``body`` (moon, mars or
     earth) is the body the products are on; by default their CRS's ellipsoid (or IAU code)
     or label says, and a product that says another body is refused. ``image_band`` picks
-    the band(s) of a multi-band ``image`` (:func:`~hdabench.loaders.grid.image_bands`)."""
+    the band(s) of a multi-band ``image`` (:func:`~hdabench.loaders.ortho.image_bands`)."""
     if (frames_dir is None) != (poses_dir is None):
         raise InputError("--frames and --poses go together: the frames and the COLMAP model of their poses")
     if frames_dir is not None and len(products) != 1:

@@ -6,9 +6,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from hdabench.util.errors import InputError
+
+M = TypeVar("M", bound=Mapping[str, Any])
 
 
 def number(v: Any, default: float | None = None) -> float | None:
@@ -49,7 +51,7 @@ def short(v: Any, n: int = 60) -> str:
     return text if len(text) <= n else text[:n] + "..."
 
 
-def finite(meta: dict[str, Any], path: Path, keywords: dict[str, str]) -> dict[str, Any]:
+def finite(meta: M, path: Path, keywords: dict[str, str]) -> M:
     """Refuse a label whose numbers hdabench uses are NaN or infinite, naming the keyword."""
     for key, value in meta.items():
         if isinstance(value, float) and not math.isfinite(value):

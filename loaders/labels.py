@@ -21,6 +21,7 @@ from typing import Any
 import pvl
 import pvl.decoder
 
+from hdabench.loaders.label_meta import LabelMeta
 from hdabench.loaders.label_values import finite, group, metres, number, pair, text
 from hdabench.util.errors import InputError
 
@@ -130,7 +131,7 @@ def _pvl_load(path: Path) -> pvl.PVLModule:
         raise InputError(f"{path}: label is not valid PVL ({type(err).__name__}: {msg[:160]})") from None
 
 
-def parse_pds3(path: Path) -> dict[str, Any]:
+def parse_pds3(path: Path) -> LabelMeta:
     """PDS3 label (attached, or a detached .LBL)."""
     lab = _pvl_load(path)
     compressed = group(lab, "COMPRESSED_FILE", path)
@@ -138,7 +139,7 @@ def parse_pds3(path: Path) -> dict[str, Any]:
     # a COMPRESSED_FILE product (HiRISE RDR JP2) describes its image inside UNCOMPRESSED_FILE
     image = group(lab, "IMAGE", path) or group(uncompressed, "IMAGE", path)
     proj = group(lab, "IMAGE_MAP_PROJECTION", path)
-    meta = {
+    meta: LabelMeta = {
         "format": "PDS3",
         "product_id": text(lab.get("PRODUCT_ID")),
         "data_set_id": text(lab.get("DATA_SET_ID")),
@@ -202,7 +203,7 @@ def _lon_direction(v: str | None) -> str | None:
     return "west" if "WEST" in u else "east" if "EAST" in u else None
 
 
-def parse_isis3(path: Path) -> dict[str, Any]:
+def parse_isis3(path: Path) -> LabelMeta:
     """ISIS3 cube label."""
     lab = _pvl_load(path)
     cube = group(lab, "IsisCube", path)
@@ -211,7 +212,7 @@ def parse_isis3(path: Path) -> dict[str, Any]:
     pixels = group(group(cube, "Core", path), "Pixels", path)
     inst = group(cube, "Instrument", path)
     mapping = group(cube, "Mapping", path)
-    meta = {
+    meta: LabelMeta = {
         "format": "ISIS3",
         "product_id": text(group(cube, "Archive", path).get("ProductId")),
         "mission": text(inst.get("SpacecraftName")),

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from hdabench.loaders.label_meta import LabelMeta
 from hdabench.loaders.label_values import number, short
 from hdabench.util.errors import InputError
 
@@ -29,7 +30,7 @@ def _data_name(name: Any, label_path: Path) -> Path:
     return label_path.with_name(text)
 
 
-def pds3_image_location(meta: dict[str, Any], label_path: Path) -> tuple[Path, int] | None:
+def pds3_image_location(meta: LabelMeta, label_path: Path) -> tuple[Path, int] | None:
     """The data file and byte offset of the IMAGE object from the ^IMAGE pointer
     (attached: records or <BYTES> into the label file; detached: ("FILE", n) or "FILE")."""
     ptr = meta.get("image_pointer")
@@ -61,7 +62,7 @@ def pds3_image_location(meta: dict[str, Any], label_path: Path) -> tuple[Path, i
     return data_file, int(offset)
 
 
-def check_pds3_layout(meta: dict[str, Any], label_path: Path) -> None:
+def check_pds3_layout(meta: LabelMeta, label_path: Path) -> None:
     """Refuse PDS3 products whose label cannot describe the data file (GDAL would read
     garbage or zeros silently): an unknown SAMPLE_TYPE, a missing data or COMPRESSED_FILE,
     or an ^IMAGE pointer plus IMAGE size that reaches past the end of the data file

@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any
 
+from hdabench.loaders.label_meta import LabelMeta
 from hdabench.loaders.label_values import number, text
 from hdabench.util.errors import InputError
 
 PDS4_NS = "http://pds.nasa.gov/pds4/pds/v1"
 
 
-def parse_pds4(path: Path) -> dict[str, Any]:
+def parse_pds4(path: Path) -> LabelMeta:
     """PDS4 XML label; refuses labels without the PDS4 namespace (GDAL cannot read them)."""
     try:
         root = ET.parse(path).getroot()

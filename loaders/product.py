@@ -15,7 +15,6 @@ import math
 import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import rasterio
@@ -26,6 +25,7 @@ from rasterio.warp import transform
 from rasterio.windows import Window
 
 from hdabench.loaders import labels, pds3_layout, pds4
+from hdabench.loaders.label_meta import LabelMeta
 from hdabench.loaders.quirks import Physical, RasterFacts, RawLayout, apply_quirks, raw_vrt
 from hdabench.model.crs import BODIES, body_of_crs, describe_crs, geographic_crs
 from hdabench.util.errors import InputError
@@ -89,7 +89,7 @@ def _open_path(path: Path, fmt: str) -> Path:
     return path
 
 
-def _kind(meta: dict[str, Any], phys: Physical, dtype: str, path: Path) -> str:
+def _kind(meta: LabelMeta, phys: Physical, dtype: str, path: Path) -> str:
     """DEM or image: radius-referenced values, DEM words in ids or names, or a float
     map-projected ISIS cube with no instrument (the ISIS form of a DTM)."""
     if phys.reference_m:
@@ -108,7 +108,7 @@ def _kind(meta: dict[str, Any], phys: Physical, dtype: str, path: Path) -> str:
     return "image"
 
 
-def _meta(path: Path) -> dict[str, Any]:
+def _meta(path: Path) -> LabelMeta:
     fmt = labels.sniff(path)
     if fmt == "PDS3":
         return labels.parse_pds3(path)
@@ -119,7 +119,7 @@ def _meta(path: Path) -> dict[str, Any]:
     return {"format": "raster"}
 
 
-def _gsd(src: rasterio.DatasetReader, crs: CRS | None, meta: dict[str, Any]) -> float | None:
+def _gsd(src: rasterio.DatasetReader, crs: CRS | None, meta: LabelMeta) -> float | None:
     t = src.transform
     if crs is not None and crs.is_projected and t.b == 0 and t.d == 0:
         factor = crs.linear_units_factor[1] if crs.linear_units_factor else 1.0
@@ -161,7 +161,7 @@ def open_product(path: str | Path) -> tuple[rasterio.DatasetReader, ProductInfo,
 
 
 def _describe(
-    p: Path, gdal_path: Path, src: rasterio.DatasetReader, meta: dict[str, Any]
+    p: Path, gdal_path: Path, src: rasterio.DatasetReader, meta: LabelMeta
 ) -> tuple[rasterio.DatasetReader, ProductInfo, Physical]:
     if src.width * src.height > MAX_PIXELS:
         raise InputError(

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from hdabench.loaders.label_meta import LabelMeta
 from hdabench.loaders.pds3_layout import pds3_image_location
 from hdabench.model.crs import BODIES
 
@@ -61,7 +62,7 @@ class Physical:
 Quirk = Callable[[dict[str, Any], RasterFacts, Physical], Physical | None]
 
 
-def radius_offset_is_reference(meta: dict[str, Any], facts: RasterFacts, phys: Physical) -> Physical | None:
+def radius_offset_is_reference(meta: LabelMeta, facts: RasterFacts, phys: Physical) -> Physical | None:
     """LOLA LDEM/GDR, LROC WAC GLD100, ULCN2005, MOLA radius cubes (ISIS3 and PDS3, as
     ``.IMG`` with an attached or detached label, or as ``.JP2`` with a detached label).
 
@@ -79,7 +80,7 @@ def radius_offset_is_reference(meta: dict[str, Any], facts: RasterFacts, phys: P
     return None
 
 
-def truncated_file_records(meta: dict[str, Any], facts: RasterFacts, phys: Physical) -> Physical | None:
+def truncated_file_records(meta: LabelMeta, facts: RasterFacts, phys: Physical) -> Physical | None:
     """LROC NAC/WAC EDR crops (e.g. M114145549LE cut to 10 lines): FILE_RECORDS no longer
     matches the file. The data are read by LINES x LINE_SAMPLES (GDAL), so nothing
     changes; the mismatch is recorded rather than rejected. (A COMPRESSED_FILE label's
@@ -95,7 +96,7 @@ def truncated_file_records(meta: dict[str, Any], facts: RasterFacts, phys: Physi
     return None
 
 
-def compressed_file_scaling(meta: dict[str, Any], facts: RasterFacts, phys: Physical) -> Physical | None:
+def compressed_file_scaling(meta: LabelMeta, facts: RasterFacts, phys: Physical) -> Physical | None:
     """HiRISE RDR JP2 products (``*_RED.JP2``/``*_COLOR.JP2`` with a detached ``.LBL``) and
     other PDS3 ``COMPRESSED_FILE`` products.
 
@@ -126,7 +127,7 @@ _GDAL_TYPES = {
 }  # fmt: skip
 
 
-def line_suffix_bytes(meta: dict[str, Any], facts: RasterFacts, phys: Physical) -> Physical | None:
+def line_suffix_bytes(meta: LabelMeta, facts: RasterFacts, phys: Physical) -> Physical | None:
     """PDS3 images with LINE_SUFFIX_BYTES (HiRISE EDRs, whose lines end in buffer and dark
     reference pixels; Viking/Mariner-era EDRs with line trailers).
 
@@ -162,7 +163,7 @@ def line_suffix_bytes(meta: dict[str, Any], facts: RasterFacts, phys: Physical) 
 _MERIDIAN = re.compile(r'(PARAMETER\["(?:central_meridian|longitude_of_center)",)([-+\d.eE]+)')
 
 
-def west_positive_longitude(meta: dict[str, Any], facts: RasterFacts, phys: Physical) -> Physical | None:
+def west_positive_longitude(meta: LabelMeta, facts: RasterFacts, phys: Physical) -> Physical | None:
     """PDS3 products with POSITIVE_LONGITUDE_DIRECTION = WEST (Viking MDIM 2.x, older USGS
     Mars mosaics and MOLA products, Clementine) and ISIS3 cubes with LongitudeDirection =
     PositiveWest.
@@ -184,7 +185,7 @@ def west_positive_longitude(meta: dict[str, Any], facts: RasterFacts, phys: Phys
     return replace(phys, crs_wkt=wkt, note=f"central meridian {west:g} W = {east:g} E")
 
 
-def longitude_domain_360(meta: dict[str, Any], facts: RasterFacts, phys: Physical) -> Physical | None:
+def longitude_domain_360(meta: LabelMeta, facts: RasterFacts, phys: Physical) -> Physical | None:
     """Products whose labels count longitude 0-360 (LOLA LDEM/GDR, LROC WAC GLD100, ISIS
     LongitudeDomain = 360 cubes, HiRISE and CTX labels with EASTERNMOST_LONGITUDE > 180).
 
@@ -211,7 +212,7 @@ QUIRKS: tuple[tuple[str, Quirk], ...] = (
 )
 
 
-def apply_quirks(meta: dict[str, Any], facts: RasterFacts) -> tuple[Physical, list[str]]:
+def apply_quirks(meta: LabelMeta, facts: RasterFacts) -> tuple[Physical, list[str]]:
     """Run the quirk table; return the physical mapping and the quirks that applied."""
     phys = Physical(scale=facts.scale, offset=facts.offset)
     applied = []

@@ -4,7 +4,7 @@ windowed writes.
 The DEM is opened through :mod:`hdabench.loaders.dem`, the same path ``ingest`` uses
 (label parsers, mission quirk table, physical heights, one ground-spacing check), and is
 never read whole: it is cut into tiles of ``tile`` x ``tile`` landing centres
-(:func:`hdabench.loaders.grid.tile_windows`), each read with a halo of the footprint
+(:func:`hdabench.util.windows.tile_windows`), each read with a halo of the footprint
 radius (no-data beyond the raster edge), its truth computed in memory and written into a
 tiled GeoTIFF on the same grid and CRS. With ``bbox`` only that region is processed and the
 output covers it. The output is written to a temporary file and renamed into place, so a

@@ -238,3 +238,36 @@ def test_type_ignore_only_where_numba_needs_it() -> None:
             if "type: ignore" in line and i not in kernels and "numba." not in line:
                 loose.append(f"{m}:{i}: {line.strip()}")
     assert not loose, loose
+
+
+def test_every_dotted_name_in_docs_and_docstrings_exists() -> None:
+    """``hdabench.x.y`` in a docstring, a comment or a page of docs/ names a module or an
+    attribute that exists (names outlive the modules they named when code moves)."""
+    import importlib
+    import re
+    import warnings
+
+    pattern = re.compile(r"(?<![\w/.])hdabench(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
+    texts = [*MODULES.values(), ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+    def exists(name: str) -> bool:
+        parts = name.split(".")
+        for i in range(len(parts), 0, -1):
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", DeprecationWarning)
+                    obj: object = importlib.import_module(".".join(parts[:i]))
+            except ImportError:
+                continue
+            for attr in parts[i:]:
+                if not hasattr(obj, attr):
+                    return False
+                obj = getattr(obj, attr)
+            return True
+        return False
+
+    found = {(name, p) for p in texts for name in pattern.findall(p.read_text(encoding="utf-8"))}
+    missing = sorted(
+        f"{n} ({p.relative_to(ROOT)})" for n, p in found if n != "hdabench.__main__" and not exists(n)
+    )
+    assert not missing, missing
