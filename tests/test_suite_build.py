@@ -106,7 +106,7 @@ def test_interrupted_build_leaves_no_half_scene(tmp_path, monkeypatch):
     import hdabench.io.scene_io as sio
 
     calls = {"n": 0}
-    real = sio._write_tif
+    real = sio.write_geotiff
 
     def flaky(*a, **k):
         calls["n"] += 1
@@ -114,7 +114,7 @@ def test_interrupted_build_leaves_no_half_scene(tmp_path, monkeypatch):
             raise OSError("No space left on device")
         return real(*a, **k)
 
-    monkeypatch.setattr(sio, "_write_tif", flaky)
+    monkeypatch.setattr(sio, "write_geotiff", flaky)
     with pytest.raises(OSError):
         build_definition(replace(get_suite("synth-moon-v1"), **{**MINI, "replicates": 1}), tmp_path / "s")
     scenes = sorted(p.name for p in (tmp_path / "s" / "scenes").iterdir())
