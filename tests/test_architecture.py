@@ -248,7 +248,9 @@ def test_every_dotted_name_in_docs_and_docstrings_exists() -> None:
     import warnings
 
     pattern = re.compile(r"(?<![\w/.])hdabench(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
-    texts = [*MODULES.values(), ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    texts = [*MODULES.values(), ROOT / "README.md", ROOT / "setup.sh", ROOT / "pyproject.toml"]
+    for folder, glob in (("docs", "*.md"), ("benchmarks", "*.py"), ("tests", "*.sh")):
+        texts += sorted((ROOT / folder).glob(glob))
 
     def exists(name: str) -> bool:
         parts = name.split(".")

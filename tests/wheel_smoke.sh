@@ -28,8 +28,10 @@ import hdabench
 where = pathlib.Path(hdabench.__file__).resolve()
 if root in where.parents:
     sys.exit(f"wheel-smoke: hdabench imported from the checkout ({where}), not the wheel")
-for mod in ("hdabench.datasets.suites", "hdabench.loaders.ingest", "hdabench.synth.terrain", "hdabench.render.photometry",
-            "hdabench.baselines.posada", "hdabench.metrics.hda_v1", "hdabench.leaderboard.publish"):
+for mod in ("hdabench.datasets.build", "hdabench.loaders.ingest", "hdabench.synth.terrain", "hdabench.render.photometry",
+            "hdabench.baselines.posada", "hdabench.metrics.hda_v1", "hdabench.leaderboard.publish",
+            "hdabench.harness.evaluate", "hdabench.exec.map", "hdabench.lidar.simulate", "hdabench.io.manifest",
+            "hdabench.util.geotiff", "hdabench.cli.evaluate", "hdabench.methods", "hdabench.scene"):
     importlib.import_module(mod)
 from hdabench.model.landers import builtin_profiles
 from hdabench.loaders.fetch import builtin_recipes
