@@ -31,10 +31,10 @@ BUILD = """
 import sys
 {pre}
 from dataclasses import replace
-from hdabench.datasets.build import build_definition
+from hdabench.datasets.build import build_suite
 from hdabench.datasets.catalog import get_suite
 from hdabench.synth.classes import MOON_CLASSES
-build_definition(replace(get_suite(sys.argv[1]){override}), sys.argv[2], workers=1, log=lambda m: None)
+build_suite(replace(get_suite(sys.argv[1]){override}), sys.argv[2], workers=1, log=lambda m: None)
 """
 
 

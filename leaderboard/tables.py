@@ -65,9 +65,7 @@ def collect(paths: list[str | Path]) -> list[Row]:
             raise InputError(f"{p}: no such results folder or file")
         files = [p] if p.is_file() else sorted(p.rglob("summary.json"))
         for f in files:
-            run_json = f.parent / "run.json"
-            run = RunRecord.from_dict(_read_json(run_json)) if run_json.exists() else None
-            out.append(Row(_read_json(f), run, str(f.parent)))
+            out.append(Row(_read_json(f), RunRecord.read(f.parent), str(f.parent)))
     if not out:
         raise InputError(f"no summary.json under {', '.join(map(str, paths))}; run hdabench eval first")
     return out

@@ -10,7 +10,7 @@ import pytest
 import rasterio
 from affine import Affine
 
-from hdabench.datasets.build import build_definition
+from hdabench.datasets.build import build_suite
 from hdabench.datasets.catalog import get_suite
 from hdabench.model.crs import local_metric_crs
 from hdabench.model.landers import LanderProfile, get_lander
@@ -67,7 +67,7 @@ def mini_build(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("suite") / "synth-moon-v1"
     logs: list[str] = []
-    build_definition(replace(get_suite("synth-moon-v1"), **mini_override()), out, workers=1, log=logs.append)
+    build_suite(replace(get_suite("synth-moon-v1"), **mini_override()), out, workers=1, log=logs.append)
     return out, logs
 
 

@@ -16,13 +16,15 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-MAPPED = {
-    "hdabench": "hdabench",
-    "hdabench.loaders": "loaders",
-    "hdabench.baselines": "baselines",
-    "hdabench.metrics": "metrics",
-    "hdabench.leaderboard": "leaderboard",
-}
+def _mapped() -> dict[str, str]:
+    """setup.py's MAPPED (installed namespace -> folder), read, not imported (it runs setup())."""
+    for node in ast.parse((ROOT / "setup.py").read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", None) == "MAPPED":
+            return dict(ast.literal_eval(node.value))
+    raise AssertionError("setup.py has no MAPPED")
+
+
+MAPPED = _mapped()
 # floors, lowest first: a module may import its own wing and the wings on floors below
 FLOORS: list[tuple[str, ...]] = [
     ("util",),

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hdabench.datasets.build import build_definition, build_suite
+from hdabench.datasets.build import build_suite
 from hdabench.datasets.catalog import get_suite
 from hdabench.io.colmap_text import (
     quaternion_to_rotation,
@@ -35,7 +35,7 @@ def _tiny_override():  # type: ignore[no-untyped-def]
 @pytest.fixture(scope="module")
 def descent(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
-    return build_definition(
+    return build_suite(
         replace(get_suite("synth-moon-descent-v1"), **_tiny_override()), tmp_path_factory.mktemp("d") / "s", 1
     )
 
@@ -87,9 +87,7 @@ def test_descent_suite_layout_and_determinism(descent: Path, tmp_path: Path) -> 
         and meta["frames"] == 3
         and sorted(s["split"] for s in meta["scenes"]) == ["test", "val"]
     )
-    again = build_definition(
-        replace(get_suite("synth-moon-descent-v1"), **_tiny_override()), tmp_path / "s2", 1
-    )
+    again = build_suite(replace(get_suite("synth-moon-descent-v1"), **_tiny_override()), tmp_path / "s2", 1)
     assert json.loads((again / "suite.json").read_text())["sha256"] == meta["sha256"]
     sd = descent / "scenes" / meta["scenes"][0]["id"]
     assert (sd / "frames" / "cameras.txt").read_text().splitlines()[-1].startswith("1 PINHOLE 96 96 ")
@@ -137,7 +135,7 @@ def test_sequence_track_gets_frames_and_2d_track_does_not(descent: Path, tmp_pat
 def test_sequence_track_needs_a_sequence_suite(tmp_path: Path) -> None:
     from hdabench.harness.evaluate import evaluate
 
-    plain = build_definition(
+    plain = build_suite(
         replace(get_suite("synth-moon-tiny"), size=128, sun_elevations_deg=(20.0,)), tmp_path / "t", 1
     )
     with pytest.raises(InputError, match="no descent frames"):

@@ -11,7 +11,7 @@ import rasterio
 from conftest import mini_override
 
 from hdabench.cli import main
-from hdabench.datasets.build import build_definition, build_suite
+from hdabench.datasets.build import build_suite
 from hdabench.datasets.catalog import get_suite
 from hdabench.io.scene_io import read_scene
 from hdabench.model.landers import get_lander
@@ -53,15 +53,15 @@ def test_every_scene_has_a_safe_site_and_labels(built):
 
 def test_build_is_deterministic_and_seed_changes_it(tmp_path):
     small = {**MINI, "replicates": 1, "classes": MINI["classes"][:1]}  # 2 scenes
-    a_dir = build_definition(replace(get_suite("synth-moon-v1"), **small), tmp_path / "a", workers=1)
-    b_dir = build_definition(
+    a_dir = build_suite(replace(get_suite("synth-moon-v1"), **small), tmp_path / "a", workers=1)
+    b_dir = build_suite(
         replace(get_suite("synth-moon-v1"), **small), tmp_path / "b", workers=2
     )  # other processes
     a = json.loads((a_dir / "suite.json").read_text())
     b = json.loads((b_dir / "suite.json").read_text())
     assert a["sha256"] == b["sha256"]
     assert [s["scene_sha256"] for s in a["scenes"]] == [s["scene_sha256"] for s in b["scenes"]]
-    other = build_definition(replace(get_suite("synth-moon-v1"), **small), tmp_path / "c", seed=99)
+    other = build_suite(replace(get_suite("synth-moon-v1"), **small), tmp_path / "c", seed=99)
     c = json.loads((other / "suite.json").read_text())
     assert c["seed"] == 99
     # another seed is another suite, with a name of its own (results and leaderboards keep it apart)
@@ -81,7 +81,7 @@ def test_resume_skips_good_scenes_and_rebuilds_corrupted(built):
         dst.write(arr, 1)
     (out / "scenes" / "synth-moon-v1-001-rocky-mare-e10" / "scene.json").unlink()
     logs: list[str] = []
-    build_definition(replace(get_suite("synth-moon-v1"), **MINI), out, workers=1, log=logs.append)
+    build_suite(replace(get_suite("synth-moon-v1"), **MINI), out, workers=1, log=logs.append)
     assert len(logs) == 1 and "synth-moon-v1-000-rocky-mare-e10" in logs[0] and "dem_m.tif" in logs[0]
     assert json.loads((out / "suite.json").read_text())["sha256"] == before
 
@@ -89,12 +89,12 @@ def test_resume_skips_good_scenes_and_rebuilds_corrupted(built):
 def test_out_dir_with_another_suite_is_refused(built, tmp_path):
     out, _ = built
     with pytest.raises(InputError, match="different suite"):
-        build_definition(replace(get_suite("synth-moon-v1"), **MINI), out, seed=5)
+        build_suite(replace(get_suite("synth-moon-v1"), **MINI), out, seed=5)
     foreign = tmp_path / "foreign"
     foreign.mkdir()
     (foreign / "notes.txt").write_text("mine")
     with pytest.raises(InputError, match="not empty"):
-        build_definition(replace(get_suite("synth-moon-v1"), **MINI), foreign)
+        build_suite(replace(get_suite("synth-moon-v1"), **MINI), foreign)
 
 
 def test_unknown_suite_cli(capsys):
@@ -116,7 +116,7 @@ def test_interrupted_build_leaves_no_half_scene(tmp_path, monkeypatch):
 
     monkeypatch.setattr(sio, "write_geotiff", flaky)
     with pytest.raises(OSError):
-        build_definition(replace(get_suite("synth-moon-v1"), **{**MINI, "replicates": 1}), tmp_path / "s")
+        build_suite(replace(get_suite("synth-moon-v1"), **{**MINI, "replicates": 1}), tmp_path / "s")
     scenes = sorted(p.name for p in (tmp_path / "s" / "scenes").iterdir())
     assert scenes == ["synth-moon-v1-000-rocky-mare-e10"]  # only the finished one, no temp folders
     assert not json.loads((tmp_path / "s" / "suite.json").read_text())["complete"]

@@ -94,7 +94,7 @@ def _build_one(spec: Spec, scenes_dir: str) -> str:
 
 
 def build_suite(
-    name: str,
+    suite: str | SuiteDef,
     out: str | Path | None = None,
     workers: int = 1,
     seed: int | None = None,
@@ -103,7 +103,9 @@ def build_suite(
     frames: int | None = None,
     scheduler: str | None = None,
 ) -> Path:
-    """Build (or resume) suite ``name`` into ``out`` (default: the data dir); return its folder.
+    """Build (or resume) a suite of the catalog, named, or given as its :class:`SuiteDef` (a
+    variant of one: the tests build small ones), into ``out`` (default: the data dir);
+    return its folder.
 
     ``workers``: 0 = all CPUs, capped at the CPUs and the scenes to build. One process at a
     time builds a folder (:class:`~hdabench.exec.procs.FolderLock`); workers die with it.
@@ -114,21 +116,7 @@ def build_suite(
     ``frames`` changes the descent frames per scene of a sequence suite (its folder in the
     data dir is then ``NAME-framesN``).
     """
-    return build_definition(get_suite(name), out, workers, seed, log, progress, frames, scheduler)
-
-
-def build_definition(
-    d: SuiteDef,
-    out: str | Path | None = None,
-    workers: int = 1,
-    seed: int | None = None,
-    log: Callable[[str], None] = print,
-    progress: Callable[[int, int], None] | None = None,
-    frames: int | None = None,
-    scheduler: str | None = None,
-) -> Path:
-    """:func:`build_suite` of a suite definition (one of the catalog's, or a variant of it:
-    the tests build small ones)."""
+    d = get_suite(suite) if isinstance(suite, str) else suite
     name = d.name
     suffix = ""
     if frames is not None and frames != d.frames:

@@ -148,6 +148,7 @@ def _plan(
     ref.check_scenes(ids)  # a scene whose metadata was edited is refused by name, up front
     lm = load_method(method_spec, params)
     scoring = Scoring.of(tr.groups)
+    metrics = scoring.record()
     record = RunRecord(
         run=run,
         method=MethodRecord(lm.name, lm.spec, lm.version, lm.params, lm.source_sha256, lm.description),
@@ -160,14 +161,14 @@ def _plan(
             ref.meta.get("generator"),
             ref.meta.get("built_from"),
         ),
-        metrics=scoring.record(),
+        metrics=metrics,
         truth_definition=ref.meta.get("truth_definition"),
         lander=ref.meta.get("lander"),
         track=track,
         lidar=lidar_record(lidar) if tr.lidar else None,
         seeds={
             "suite": ref.meta.get("seed"),
-            "metrics_mc": scoring.record()["mc_seed"],
+            "metrics_mc": metrics["mc_seed"],
             "method": lm.params.get("seed"),
         },
         harness={"timeout_s": float(timeout_s) or None},
@@ -229,7 +230,10 @@ def _run(
 def _check_resume(folder: Path, rec: RunRecord) -> RunRecord | None:
     """The record of the run already in ``folder`` (None: there is none); refuse a folder of
     another suite, method or metric settings (:meth:`RunRecord.identity`)."""
-    old = RunRecord.read(folder)
+    try:
+        old = RunRecord.read(folder)
+    except InputError as err:
+        raise InputError(f"{err}; use another --run") from None
     if old is None:
         return None
     diff = rec.first_difference(old)

@@ -173,9 +173,9 @@ class RunRecord:
         try:
             d = json.loads(path.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as err:
-            raise InputError(f"{path}: not valid JSON ({err}); use another --run") from None
+            raise InputError(f"{path}: not valid JSON ({err})") from None
         if not isinstance(d, dict):
-            raise InputError(f"{path}: not a run record (a JSON object); use another --run")
+            raise InputError(f"{path}: not a run record (a JSON object)")
         return cls.from_dict(d)
 
     def started(self) -> RunRecord:
