@@ -27,7 +27,8 @@ class PosadaConfig:
         slic_compactness: SLICO's starting compactness; it then adapts per superpixel
             (scikit-image's default 10 leaves a regular grid on low-contrast frames).
         slic_work_px: long side (px) of the frame SLICO runs on; the frame is area-averaged
-            down to it and the labels are scaled back (0 = full resolution).
+            down to it and the labels are scaled back (0 = full resolution). 256 since
+            posada version 4 (512 before, ``--param version=3``).
         dark_k, bright_k: adaptive conditionals, in robust standard deviations
             (1.4826 MAD) of the superpixel means below / above their median.
         min_delta: smallest distance of an adaptive threshold from the median (enhanced units).
@@ -91,7 +92,7 @@ class PosadaConfig:
     clahe_tiles: int = 8
     n_superpixels: int = 100
     slic_compactness: float = 1.0
-    slic_work_px: int = 512
+    slic_work_px: int = 256
     dark_k: float = 1.5
     bright_k: float = 2.5
     min_delta: float = 0.1

@@ -17,6 +17,8 @@ from hdabench.model.landers import get_lander
 from hdabench.model.scene import SceneInput
 from hdabench.util.errors import InputError
 
+# the defaults that differ from the current ones, per selectable version (``--param version=``)
+VERSION_DEFAULTS: dict[str, dict[str, Any]] = {"4": {}, "3": {"slic_work_px": 512}}
 PRIOR_SIGMA_M = 4.0  # the plane sweep searches about the sparse cloud smoothed at this scale
 
 
@@ -146,12 +148,26 @@ class Posada:
     thread: with two Ceres threads the 3D branch's results varied from run to run in the
     fifth decimal (seen on synth-moon-descent-v1); now a rerun gives the same rows. The 2D
     answers are unchanged.
+
+
+    ``version`` 4 runs SLICO on a 256 px working frame (512 before): at the thesis' 2560 px
+    frame the superpixels take a quarter of the time, and on the 32 train, val and test
+    scenes of synth-moon-v1 the scores are those of version 3 within one scene's flip
+    (docs/posada.md). Its other stages give version 3's pixels bit for bit, faster
+    (:mod:`.kernels`). ``--param version=3`` gives version 3 (its defaults, its version in
+    the run record).
     """
 
-    version = "3"
+    version = "4"
 
     def __init__(self, **params: Any) -> None:
-        self.config = PosadaConfig.from_params(params)
+        version = str(params.pop("version", type(self).version))
+        if version not in VERSION_DEFAULTS:
+            raise InputError(
+                f"posada version {version!r} is not available; choose one of {', '.join(VERSION_DEFAULTS)}"
+            )
+        self.version = version
+        self.config = PosadaConfig.from_params({**VERSION_DEFAULTS[version], **params})
         self.params = self.config.to_dict()
 
     def __call__(self, scene: SceneInput) -> Detection:

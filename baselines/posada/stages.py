@@ -16,7 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 from skimage.segmentation import slic
 
+from hdabench.baselines.posada import kernels
 from hdabench.baselines.posada.config import PosadaConfig
+from hdabench.util.errors import InputError
 
 
 def normalise(image: NDArray[np.generic]) -> tuple[NDArray[np.float32], bool]:
@@ -26,24 +28,27 @@ def normalise(image: NDArray[np.generic]) -> tuple[NDArray[np.float32], bool]:
     Returns the image and whether it has any dynamic range (an all-black or saturated
     frame has none, and nothing in it can be judged safe).
     """
-    x = np.asarray(image, dtype=np.float64)
-    finite = np.isfinite(x)
-    if not finite.any():
-        return np.zeros(x.shape, np.float32), False
-    if not finite.all():
-        x = np.where(finite, x, np.median(x[finite]))
+    x = np.asarray(image)
+    if x.ndim != 2:
+        raise InputError(f"posada: the image must be a 2-D array, got shape {x.shape}")
+    if x.dtype.kind not in "biuf":
+        x = x.astype(np.float64)
+    if x.dtype.kind == "f" and (n_finite := kernels.count_finite(x)) < x.size:
+        if n_finite == 0:
+            return np.zeros(x.shape, np.float32), False
+        finite = np.isfinite(x)
+        x = np.where(finite, x.astype(np.float64), np.median(x[finite].astype(np.float64)))
     step = max(1, int(math.sqrt(x.size / 250_000)))  # percentiles from ~250k samples
-    lo, hi = np.percentile(x[::step, ::step], [0.1, 99.9])
+    lo, hi = np.percentile(x[::step, ::step].astype(np.float64), [0.1, 99.9])
     if not hi > lo:
         return np.zeros(x.shape, np.float32), False
-    return np.clip((x - lo) / (hi - lo), 0.0, 1.0).astype(np.float32), True
+    return kernels.scale01(x, lo, hi), True  # np.clip((x - lo) / (hi - lo), 0, 1) in float64
 
 
 def enhance(img01: NDArray[np.float32], cfg: PosadaConfig) -> NDArray[np.float32]:
     """Contrast Limited Adaptive Histogram Equalization (sec. 3.2.1; Zuiderveld 1994), OpenCV, 16-bit."""
     clahe = cv2.createCLAHE(clipLimit=cfg.clahe_clip_limit, tileGridSize=(cfg.clahe_tiles, cfg.clahe_tiles))
-    u16 = np.rint(img01 * 65535.0).astype(np.uint16)
-    return (clahe.apply(u16).astype(np.float32) / 65535.0).astype(np.float32)
+    return kernels.from_u16(clahe.apply(kernels.to_u16(img01)))
 
 
 def superpixels(
@@ -174,13 +179,6 @@ class Quadtree:
         return out
 
 
-def _pool2(a: NDArray[np.float32], op: Callable[..., Any]) -> NDArray[np.float32]:
-    """2 x 2 block reduction with ``op`` (np.maximum / np.minimum); odd sizes repeat the edge."""
-    if a.shape[0] % 2 or a.shape[1] % 2:
-        a = np.pad(a, ((0, a.shape[0] % 2), (0, a.shape[1] % 2)), mode="edge")
-    return op(op(a[0::2, 0::2], a[0::2, 1::2]), op(a[1::2, 0::2], a[1::2, 1::2]))
-
-
 def quadtree(enh: NDArray[np.float32], cfg: PosadaConfig) -> Quadtree:
     """Split every node while its dynamic range exceeds ``quadtree_range`` (Kraetzschmar et al. 2004).
 
@@ -200,7 +198,7 @@ def quadtree(enh: NDArray[np.float32], cfg: PosadaConfig) -> Quadtree:
             ranges[s] = mx - mn
         if s >= side:
             break
-        mx, mn = _pool2(mx, np.maximum), _pool2(mn, np.minimum)
+        mx, mn = kernels.minmax_pool2(mx, mn)
         s *= 2
     return Quadtree(side, cfg.quadtree_range, ranges)
 
@@ -214,22 +212,20 @@ def occupancy(
     With ``pixel_dark_mask`` the dark conditional (eq. 2.6) also applies per pixel: a
     uniformly black shadow is a single large quadtree leaf, yet it hides the terrain.
     """
-    h, w = labels.shape
     s = (
         cfg.free_leaf_px
         if cfg.free_leaf_px in qt.ranges
         else min(qt.ranges, key=lambda k: abs(k - cfg.free_leaf_px))
     )
     ok = qt.ranges[s] <= qt.limit
-    free = np.repeat(np.repeat(ok, s, axis=0), s, axis=1)[:h, :w] & cond.accepted[labels]
-    if cfg.pixel_dark_mask:
-        free &= enh >= cond.dark_threshold
-    return free
+    dark_t = cond.dark_threshold if cfg.pixel_dark_mask else None
+    return kernels.free_cells(ok, s, cond.accepted, labels, enh, dark_t)
 
 
 @dataclass(frozen=True)
 class SiteCandidate:
-    """A candidate landing site and its thesis metrics (scores 1-10, eq. 3.1)."""
+    """A candidate landing site and its thesis metrics (scores 1-10, eq. 3.1); ``area_m2`` is
+    the safe region's area, counted up to the area where the area score reaches 10."""
 
     row: int
     col: int
@@ -248,13 +244,12 @@ def linear_score(value: float, worst: float) -> float:
 
 
 def _peaks(
-    dist: NDArray[Any], fits: NDArray[np.bool_], vfde_radius_px: float, n: int
+    dist: NDArray[Any], peaks: tuple[NDArray[np.int64], NDArray[np.int64]], vfde_radius_px: float, n: int
 ) -> list[tuple[int, int]]:
-    """Up to ``n`` candidate centres (row, col): local maxima of the distance map where the
-    VFDE fits, deepest first, kept at least 2 VFDE radii apart (one per small region,
-    several in large ones)."""
-    peaks = fits & (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8)))
-    pr, pc = np.nonzero(peaks)
+    """Up to ``n`` candidate centres (row, col) among ``peaks`` (rows, cols in raster order:
+    the local maxima of the distance map where the VFDE fits), deepest first, kept at least
+    2 VFDE radii apart (one per small region, several in large ones)."""
+    pr, pc = peaks
     depth = dist[pr, pc]
     if depth.size > 4096:  # only the deepest peaks can be chosen
         top = np.argpartition(-depth, 4096)[:4096]
@@ -295,7 +290,9 @@ def safety_and_sites(
     from the median of the kept terrain (a tilted Lambertian facet is brighter or darker
     than level ground); roughness - the local intensity standard deviation relative to
     the kept terrain's (texture from rocks and small craters). Area is the safe region's
-    area: 1 at one VFDE area, 10 at ``area_full_factor`` VFDE areas.
+    area: 1 at one VFDE area, 10 at ``area_full_factor`` VFDE areas (a region is counted
+    up to just past that area, where the score stops growing, so ``area_m2`` of a
+    candidate in a larger region is that cap).
 
     With the 3D branch, ``measured(row, col)`` gives the site's plane-fit slope (deg) and
     roughness (m) with their allowable limits, or None where the cloud is too thin; those
@@ -304,32 +301,31 @@ def safety_and_sites(
     h, w = free.shape
     if not usable or not free.any():
         return np.zeros((h, w), np.float32), np.zeros((h, w), np.float32), []
-    padded = np.pad(free.astype(np.uint8), 1)  # off-grid counts as occupied
-    dist = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-    safety = np.clip(dist / (2.0 * footprint_radius_px), 0.0, 1.0).astype(np.float32)
-    fits = dist >= vfde_radius_px
-    if not fits.any():
-        return safety, dist.astype(np.float32), []
-    _, safe_lab, stats, _ = cv2.connectedComponentsWithStats(
-        (dist >= footprint_radius_px).astype(np.uint8), connectivity=4
-    )
-    areas_px = stats[:, cv2.CC_STAT_AREA]
-    picks = _peaks(dist, fits, vfde_radius_px, 4 * cfg.n_sites)
+    padded = np.pad(free.view(np.uint8), 1)  # off-grid counts as occupied
+    exact = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    dist = np.asarray(exact, np.float32)[1:-1, 1:-1]
+    safety, inner, peaks = kernels.safety_maps(dist, footprint_radius_px, vfde_radius_px)
+    picks = _peaks(dist, peaks, vfde_radius_px, 4 * cfg.n_sites)
+    if not picks:
+        return safety, dist, []
+    vfde_area_m2 = math.pi * (vfde_radius_px * gsd_m) ** 2
+    # the area score is 10 from area_full_factor VFDE areas on: regions are counted up to that
+    full_px = math.ceil(cfg.area_full_factor * vfde_area_m2 / gsd_m**2) + 1
+    areas_px = kernels.region_sizes(inner, picks, full_px)
     step = max(1, int(math.sqrt(free.size / 250_000)))  # reference statistics from ~250k samples
     kept = img01[::step, ::step][free[::step, ::step]]
     ref_mean = float(np.median(kept)) if kept.size else 0.0
     ref_std = float(kept.std()) if kept.size else 0.0
-    vfde_area_m2 = math.pi * (vfde_radius_px * gsd_m) ** 2
     cands = []
     rr = math.ceil(vfde_radius_px)
-    for r, c in picks:
+    for (r, c), area_px in zip(picks, areas_px, strict=True):
         r0, r1, c0, c1 = max(r - rr, 0), min(r + rr + 1, h), max(c - rr, 0), min(c + rr + 1, w)
         yy, xx = np.ogrid[r0:r1, c0:c1]
         disk = (yy - r) ** 2 + (xx - c) ** 2 <= vfde_radius_px**2
         patch = img01[r0:r1, c0:c1][disk]
         slope_p = abs(float(patch.mean()) - ref_mean) / ref_mean if ref_mean > 0 else 1.0
         rough_p = float(patch.std()) / ref_std if ref_std > 0 else 1.0
-        area = float(areas_px[safe_lab[r, c]]) * gsd_m**2
+        area = float(area_px) * gsd_m**2
         got = measured(r, c) if measured is not None else None
         if got is not None and all(math.isfinite(v) for v in got):
             slope_p, rough_p = got[0], got[1]
@@ -343,4 +339,4 @@ def safety_and_sites(
         cost = cfg.k_slope / s_s + cfg.k_roughness / r_s + cfg.k_area / a_s
         cands.append(SiteCandidate(r, c, area, slope_p, rough_p, s_s, r_s, a_s, cost))
     cands.sort(key=lambda s: s.cost)
-    return safety, dist.astype(np.float32), cands
+    return safety, dist, cands
