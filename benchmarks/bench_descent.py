@@ -15,11 +15,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 import hdabench.render.perspective as perspective
 from hdabench.datasets.catalog import get_suite
 from hdabench.synth.descent import generate_descent_scene
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # render_reference
 
 
 def main() -> None:
@@ -37,10 +40,13 @@ def main() -> None:
     frame_s: list[float] = []
     orig = perspective.render_frame
 
+    last: list[tuple] = []  # type: ignore[type-arg]
+
     def timed(*a, **k):  # type: ignore[no-untyped-def]
         t0 = time.perf_counter()
         out = orig(*a, **k)
         frame_s.append(time.perf_counter() - t0)
+        last[:] = [a]
         return out
 
     import hdabench.synth.descent as descent
@@ -57,7 +63,50 @@ def main() -> None:
     print(f"{'first frame (includes the BVH build), s':<44} {frame_s[0]:10.2f} {'-':>8}")
     print(f"{'whole scene generation, s':<44} {total:10.1f} {'-':>8}")
     print(f"{'16-scene suite build (estimate, 1 process), min':<44} {16 * total / 60:10.1f} {10.0:8.1f}")
+    frame_against_casts(*last[0][:7])
     three_d(scene, args.frames)
+
+
+def frame_against_casts(scene3d, cam, R, t, inc, az, sensor, repeats: int = 5) -> None:  # type: ignore[no-untyped-def]
+    """The last frame rendered again, interleaved: 0.1's NumPy shading
+    (``render_reference.py``), today's, and its two ray casts alone (issue 27: the frame
+    <= 1.2 x its own ray casts); the sensor on top."""
+    import numpy as np
+    import render_reference
+
+    from hdabench.render import shading
+    from hdabench.render.photometry import sun_vector
+    from hdabench.render.sensor import expose
+
+    origin = -np.asarray(R, np.float64).T @ np.asarray(t, np.float64)
+    d, rays = shading.ray_directions(cam.width, cam.height, cam.cx, cam.cy, cam.fx, cam.fy, R, origin)
+    fr = perspective.render_radiance(scene3d, cam, R, t, inc, az)
+    hit = np.flatnonzero(~fr.missed.ravel())
+    p = shading.hit_points(origin, d, fr.range_m.ravel().astype(np.float64), hit)
+    normals, _ = scene3d.surface(p[:, 0], p[:, 1])
+    sun_rays = shading.shadow_rays(p, normals, perspective.SHADOW_EPS_M, sun_vector(inc, az))
+    calls = {
+        "0.1 NumPy shading": lambda: render_reference.render_radiance(scene3d, cam, R, t, inc, az),
+        "numba shading": lambda: perspective.render_radiance(scene3d, cam, R, t, inc, az),
+        "its two ray casts": lambda: (scene3d.cast_rays(rays), scene3d.occluded_rays(sun_rays)),
+        "sensor (expose)": lambda: expose(fr.radiance_if, sensor, np.random.default_rng(0)),
+    }
+    times: dict[str, list[float]] = {k: [] for k in calls}
+    for _ in range(repeats):
+        for k, f in calls.items():
+            t0 = time.perf_counter()
+            f()
+            times[k].append(time.perf_counter() - t0)
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    casts = med["its two ray casts"]
+    print(
+        f"one {cam.width}x{cam.height} frame, median of {repeats} interleaved runs (s, and x its ray casts)"
+    )
+    for k, v in med.items():
+        print(f"  {k:<42} {v:10.3f} {v / casts:8.2f}x")
+    whole = med["numba shading"] + med["sensor (expose)"]
+    before = med["0.1 NumPy shading"] + med["sensor (expose)"]
+    print(f"  {'frame with sensor, today / 0.1':<42} {whole:10.3f} {before:8.3f}  goal <= {1.2 * casts:.3f}")
 
 
 def three_d(scene, n_frames: int) -> None:  # type: ignore[no-untyped-def]

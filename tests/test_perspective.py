@@ -108,3 +108,31 @@ def test_glide_keeps_the_aim_point_centred_and_has_parallax() -> None:
     assert 0 < d.mean() < 5 * ap.nav_position_sigma_m
     for p in nav:
         check_rotation(p.R, "nav")
+
+
+def test_numba_shading_gives_the_numpy_renderer_bits() -> None:
+    """The frame of two grids (a fine one inside a coarse one, an oblique view, shadows and a
+    horizon with sky) is bit for bit 0.1's NumPy renderer (benchmarks/render_reference.py)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import render_reference
+
+    rng = np.random.default_rng(3)
+    fine = example_dem(96, 0.25, seed=2).astype(np.float64) * 4.0
+    coarse = example_dem(80, 2.0, seed=4).astype(np.float64) * 6.0
+    scene = TerrainScene([
+        HeightGrid(fine, rng.uniform(0.08, 0.16, fine.shape).astype(np.float32), -11.875, 11.875, 0.25),
+        HeightGrid(coarse, rng.uniform(0.08, 0.16, coarse.shape), -79.0, 79.0, 2.0),
+    ])  # fmt: skip
+    cam = PinholeCamera(97, 83, 90.0, 90.0, 48.3, 41.7)
+    for eye, inc, az in (([30.0, -40.0, 25.0], 80.0, 135.0), ([0.0, 0.0, 60.0], 45.0, 10.0)):
+        R, t = look_at(eye, [0.0, 0.0, 0.0])
+        a = render_reference.render_radiance(scene, cam, R, t, inc, az)
+        b = render_radiance(scene, cam, R, t, inc, az)
+        for k in ("radiance_if", "shadow", "missed", "range_m"):
+            assert np.array_equal(getattr(a, k).view(np.uint8), getattr(b, k).view(np.uint8)), k
+        assert 0.05 < b.shadow.mean() < 0.5 and (b.radiance_if > 0).mean() > 0.5
+    R, t = look_at([30.0, -40.0, 25.0], [0.0, 0.0, 0.0])
+    assert 0.1 < render_radiance(scene, cam, R, t, 80.0, 135.0).missed.mean() < 0.3  # sky seen too

@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hdabench.render.camera import PinholeCamera, pixel_rays
-from hdabench.render.photometry import dot3, lunar_lambert, sun_vector, surface_normals
+from hdabench.render import shading
+from hdabench.render.camera import PinholeCamera
+from hdabench.render.photometry import sun_vector, surface_normals
 from hdabench.render.sensor import Sensor, expose
-from hdabench.util import fixedmath as fm
 from hdabench.util.errors import HdabenchError
 
 PERSPECTIVE_VERSION = "perspective-1"
@@ -68,21 +68,6 @@ def _triangles(rows: int, cols: int) -> NDArray[np.uint32]:
     return np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d], 1)])
 
 
-def _bilinear(
-    grid: NDArray[np.floating], r: NDArray[np.float64], c: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    rows, cols = grid.shape[:2]
-    r0 = np.clip(np.floor(r).astype(np.int64), 0, rows - 2)
-    c0 = np.clip(np.floor(c).astype(np.int64), 0, cols - 2)
-    fr = np.clip(r - r0, 0.0, 1.0)
-    fc = np.clip(c - c0, 0.0, 1.0)
-    if grid.ndim == 3:
-        fr, fc = fr[:, None], fc[:, None]
-    top = grid[r0, c0] * (1 - fc) + grid[r0, c0 + 1] * fc
-    bot = grid[r0 + 1, c0] * (1 - fc) + grid[r0 + 1, c0 + 1] * fc
-    return np.asarray(top * (1 - fr) + bot * fr, dtype=np.float64)
-
-
 class TerrainScene:
     """The ray-casting scene of a list of height grids (finest first), built once per scene."""
 
@@ -108,8 +93,10 @@ class TerrainScene:
 
     def cast(self, origins: NDArray[np.float64], dirs: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance (m) along each unit ray to the terrain; inf where it misses."""
+        return self.cast_rays(np.concatenate([origins, dirs], axis=1).astype(np.float32))
 
-        rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
+    def cast_rays(self, rays: NDArray[np.float32]) -> NDArray[np.float64]:
+        """:meth:`cast` of rays given as open3d takes them: (n, 6) float32, origin then direction."""
         dist = np.asarray(self._scene.cast_rays(as_tensor(rays), nthreads=0)["t_hit"].numpy(), np.float64)
         miss = ~np.isfinite(dist)
         if miss.any():  # a ray through a shared triangle edge can slip through in float32: nudge it
@@ -121,27 +108,24 @@ class TerrainScene:
 
     def occluded(self, origins: NDArray[np.float64], dirs: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether each ray (from ``origins`` along unit ``dirs``) hits the terrain."""
+        return self.occluded_rays(np.concatenate([origins, dirs], axis=1).astype(np.float32))
 
-        rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
+    def occluded_rays(self, rays: NDArray[np.float32]) -> NDArray[np.bool_]:
+        """:meth:`occluded` of (n, 6) float32 rays."""
         return np.asarray(self._scene.test_occlusions(as_tensor(rays), nthreads=0).numpy(), np.bool_)
 
     def surface(
         self, x: NDArray[np.float64], y: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Unit normals (n, 3) and albedo (n,) at map points, from the finest grid holding each."""
+        """Unit normals (n, 3) and albedo (n,) at map points, from the finest grid holding each
+        (bilinear, renormalised; (0, 0, 1) and 0 where no grid holds the point)."""
+        x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)  # strided views are fine
         n = np.zeros((x.size, 3))
         n[:, 2] = 1.0
         alb = np.zeros(x.size)
         todo = np.ones(x.size, bool)
         for g, normals in zip(self.grids, self.normals, strict=False):
-            sel = todo & g.contains(x, y)
-            if sel.any():
-                r = (g.y0_m - y[sel]) / g.gsd_m
-                c = (x[sel] - g.x0_m) / g.gsd_m
-                nn = _bilinear(normals, r, c)
-                n[sel] = nn / np.linalg.norm(nn, axis=1, keepdims=True)
-                alb[sel] = _bilinear(np.asarray(g.albedo), r, c)
-                todo &= ~sel
+            shading.grid_surface(x, y, (g.x0_m, g.y0_m, g.gsd_m, normals, np.asarray(g.albedo)), todo, n, alb)
         return n, alb
 
 
@@ -163,27 +147,28 @@ def render_radiance(
     incidence_deg: float,
     azimuth_deg: float,
 ) -> Frame:
-    """I/F seen by camera ``cam`` at pose (R, t) under the sun, cast shadows black, sky black."""
-    origin, dirs = pixel_rays(cam, R, t)
-    d = dirs.reshape(-1, 3)
-    o = np.broadcast_to(origin, d.shape)
-    dist = scene.cast(o, d)
+    """I/F seen by camera ``cam`` at pose (R, t) under the sun, cast shadows black, sky black.
+
+    The per-pixel work between and after the two ray casts runs in :mod:`.shading` (the
+    same bits as the NumPy expressions it replaced)."""
+    origin = -np.asarray(R, np.float64).T @ np.asarray(t, dtype=np.float64)
+    d, rays = shading.ray_directions(cam.width, cam.height, cam.cx, cam.cy, cam.fx, cam.fy, R, origin)
+    dist = scene.cast_rays(rays)
     hit = np.isfinite(dist)
-    p = o[hit] + d[hit] * dist[hit, None]
+    idx = np.flatnonzero(hit)
+    p = shading.hit_points(origin, d, dist, idx)
     normals, albedo = scene.surface(p[:, 0], p[:, 1])
     s = sun_vector(incidence_deg, azimuth_deg)
-    start = p + normals * SHADOW_EPS_M
-    shadowed = scene.occluded(start, np.broadcast_to(s, start.shape))
-    mu0 = np.clip(dot3(normals, s), 0.0, None)
-    view = -d[hit]
-    mu = np.clip(np.einsum("ij,ij->i", normals, view), 1e-6, None)
-    phase = np.degrees(fm.arccos(np.clip(dot3(view, s), -1.0, 1.0)))
+    shadowed = scene.occluded_rays(shading.shadow_rays(p, normals, SHADOW_EPS_M, s))
+    d_hit = d if idx.size == d.shape[0] else d[idx]
+    # the cosine of emission by numpy's own sum of products, with the view vector -d: (-a) b = -(a b)
+    mu = np.clip(-np.einsum("ij,ij->i", normals, d_hit), 1e-6, None)
     radiance = np.zeros(d.shape[0])
-    radiance[hit] = np.where(shadowed, 0.0, lunar_lambert(mu0, mu, phase, albedo))
+    radiance[idx] = shading.lunar_lambert_shade(normals, d, idx, s, mu, shadowed, albedo)
     shadow = np.zeros(d.shape[0], bool)
-    shadow[hit] = shadowed
+    shadow[idx] = shadowed
     rng_m = np.full(d.shape[0], np.nan)
-    rng_m[hit] = dist[hit]
+    rng_m[idx] = dist[idx]
     shape = (cam.height, cam.width)
     return Frame(
         radiance_if=radiance.reshape(shape).astype(np.float32),
