@@ -210,8 +210,10 @@ def test_a_model_pickled_before_the_shadow_guard_still_predicts() -> None:
 
     m = Learned()
     m.model = _Confident()
-    del m.__dict__["shadow_guard"], m.__dict__["augment"]  # what an older model.pkl holds
+    for k in ("shadow_guard", "augment", "version", "grid_step"):  # what a version-1 model.pkl holds
+        del m.__dict__[k]
     old = pickle.loads(pickle.dumps(m))
+    assert old.version == "1" and old.grid_step == 0  # it predicts as version 1 did
     img = np.full((64, 64), 0.3, np.float32)
     scene = SceneInput("old", "moon", 0.1, local_metric_crs("moon", 0.0, 0.0).to_wkt(),
                        (0.1, 0.0, 0.0, 0.0, -0.1, 0.0), Sun(60.0, 90.0), img)  # fmt: skip

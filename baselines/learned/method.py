@@ -19,6 +19,12 @@ monotone map: the ranking, hence the AUC, is that of the probability). P(safe) i
 predicted every ``predict_stride`` pixels and interpolated bilinearly in between (the
 footprint-scale features vary over metres, not pixels).
 
+Version 2 (the default; ``version=1`` gives version 1) computes the features only on the
+grid of centres it predicts on, every ``grid_step`` (4) pixels, with footprint statistics
+taken on blocks of that size (:mod:`.grid_features`): the same 32 features, about 8x
+faster to compute, and 4x fewer centres for the trees (issue 27: a 1024^2 scene in about
+0.5 s, 2.5 s before). Training samples are grid centres too.
+
 Augmentation (``augment`` > 0): each train tile is seen ``augment`` more times, its image
 changed as another camera or surface would change it, and its labels unchanged: a gamma in
 [0.7, 1.4] (photometric laws differ most in how slopes brighten with the incidence; a power
@@ -53,7 +59,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.baselines.learned.features import feature_names, pixel_features, shadow_fraction
-from hdabench.methods.contract import Detection
+from hdabench.baselines.learned.grid_features import grid_features, grid_pixels
+from hdabench.baselines.learned.trees import proba_safe
+from hdabench.methods.contract import Detection, Site
 from hdabench.methods.sites import best_score_sites
 from hdabench.model.landers import get_lander
 from hdabench.model.scene import SceneInput
@@ -97,13 +105,14 @@ def safety_from_probability(p: NDArray[np.floating], threshold: float) -> NDArra
 class Learned:
     """Gradient-boosted trees on multi-scale image features, trained on hdabench tiles."""
 
-    version = "1"
     fit_on = "tiles"  # the harness hands fit() a TileDataset of the train split
     fit_tile_size = 256
     # defaults of the options added after models were first pickled: a model.pkl written
-    # before them unpickles without the attribute and must behave as it did (off)
+    # before them unpickles without the attribute and must behave as it did (off; version 1)
+    version = "1"
     augment = 0
     shadow_guard = 0.0
+    grid_step = 0  # 0: version 1's per-pixel features, predicted every predict_stride pixels
 
     def __init__(
         self,
@@ -116,6 +125,8 @@ class Learned:
         seed: int = 0,
         augment: int = 0,
         shadow_guard: float = 0.0,
+        version: int | str = 2,
+        grid_step: int = 4,
     ) -> None:
         if not (isinstance(samples_per_tile, int) and samples_per_tile >= 10):
             raise InputError(f"learned: samples_per_tile must be an integer >= 10, got {samples_per_tile!r}")
@@ -137,6 +148,12 @@ class Learned:
         if not (math.isfinite(shadow_guard) and 0.0 <= shadow_guard < 1.0):
             raise InputError(f"learned: shadow_guard must be in [0, 1) (0: off), got {shadow_guard!r}")
         self.shadow_guard = float(shadow_guard)
+        if str(version) not in ("1", "2"):
+            raise InputError(f"learned version {version!r} is not available; choose one of 1, 2")
+        if not (isinstance(grid_step, int) and 2 <= grid_step <= 8):
+            raise InputError(f"learned: grid_step must be an integer in 2..8, got {grid_step!r}")
+        self.version = str(version)
+        self.grid_step = int(grid_step) if self.version == "2" else 0
         self.predict_stride = int(predict_stride)
         self.seed = int(seed)
         self.augment = int(augment)
@@ -146,7 +163,7 @@ class Learned:
             "learning_rate": self.learning_rate,
             "max_leaf_nodes": self.max_leaf_nodes,
             "false_safe_cost": self.false_safe_cost,
-            "predict_stride": self.predict_stride,
+            **({"grid_step": self.grid_step} if self.grid_step else {"predict_stride": self.predict_stride}),
             "seed": self.seed,
             **({"augment": self.augment} if self.augment else {}),  # 0: the version-1 model, as before
             **({"shadow_guard": self.shadow_guard} if self.shadow_guard else {}),  # 0: as before
@@ -171,28 +188,43 @@ class Learned:
             gsd = float(t.meta["gsd_m"])
             r_fp = lander.footprint_diameter_m / 2.0
             sun_el, sun_az = float(t.meta["sun_elevation_deg"]), float(t.meta["sun_azimuth_deg"])
-            feats = pixel_features(t.arrays["image"], gsd, r_fp, sun_el, sun_az)
+            feats = self._features(t.arrays["image"], gsd, r_fp, sun_el, sun_az)
             m = math.ceil(r_fp / gsd)
             valid = t.arrays["valid"].astype(bool)
             inner = np.zeros_like(valid)
             h, w = valid.shape
             inner[m : h - m, m : w - m] = True
+            safe = t.arrays["safe"].astype(bool)
+            if self.grid_step:  # the centres are the grid's
+                rows = grid_pixels(feats.shape[0], self.grid_step)
+                cols = grid_pixels(feats.shape[1], self.grid_step)
+                on = (rows[:, None] < h) & (cols[None, :] < w)
+                rr, cc = np.minimum(rows, h - 1), np.minimum(cols, w - 1)
+                valid, inner, safe = (valid[np.ix_(rr, cc)] & on), inner[np.ix_(rr, cc)], safe[np.ix_(rr, cc)]
             cand = np.flatnonzero((valid & inner).ravel())
             if cand.size == 0:
                 continue
             pick = rng.choice(cand, size=min(self.samples_per_tile, cand.size), replace=False)
             pick.sort()
-            label = t.arrays["safe"].astype(bool).ravel()[pick]
+            label = safe.ravel()[pick]
             scene_no = scenes.setdefault(str(t.meta["scene"]), len(scenes))
             for k in range(1 + self.augment):
                 img = t.arrays["image"] if k == 0 else augmented(t.arrays["image"], aug_rng)
-                f = feats if k == 0 else pixel_features(img, gsd, r_fp, sun_el, sun_az)
+                f = feats if k == 0 else self._features(img, gsd, r_fp, sun_el, sun_az)
                 xs.append(f.reshape(-1, f.shape[-1])[pick])
                 ys.append(label)
                 groups.append(np.full(pick.size, scene_no, np.int64))
         if not xs:
             raise InputError("learned: no tile of the train split has valid landing centres to learn from")
         return np.concatenate(xs), np.concatenate(ys), np.concatenate(groups)
+
+    def _features(
+        self, image: NDArray[np.floating], gsd_m: float, r_fp_m: float, sun_el: float, sun_az: float
+    ) -> NDArray[np.float32]:
+        """The feature stack: per pixel (version 1) or per grid centre (version 2)."""
+        if self.grid_step:
+            return grid_features(image, gsd_m, r_fp_m, sun_el, sun_az, self.grid_step)
+        return pixel_features(image, gsd_m, r_fp_m, sun_el, sun_az)
 
     def _classifier(self) -> Any:
         from sklearn.ensemble import HistGradientBoostingClassifier
@@ -227,38 +259,53 @@ class Learned:
     # ------------------------------------------------------------------ inference
     def probability(self, scene: SceneInput) -> NDArray[np.float32]:
         """Predicted P(safe) per landing centre of the scene."""
+        p, st = self._grid_probability(scene)
+        return p if st == 1 else self._to_pixels(p, st, scene.image.shape)
+
+    def _grid_probability(self, scene: SceneInput) -> tuple[NDArray[np.float32], int]:
+        """P(safe) on the centres it is predicted on (every ``st`` px) and ``st``; in version 2
+        only on the centres that can matter (within one grid step of the footprint margin)."""
         if self.model is None:
             raise InputError("learned: the model is not trained (the harness calls fit() first)")
         lander = get_lander(scene.lander)
-        feats = pixel_features(
+        feats = self._features(
             scene.image,
             scene.gsd_m,
             lander.footprint_diameter_m / 2.0,
             90.0 - scene.sun.incidence_deg,
             scene.sun.azimuth_deg,
         )
-        st = self.predict_stride
-        sub = feats[::st, ::st]
+        st = self.grid_step or self.predict_stride
+        sub = feats if self.grid_step else feats[::st, ::st]
         hs, ws, k = sub.shape
-        cls = list(self.model.classes_).index(True)
         flat = sub.reshape(-1, k)
-        p = np.empty(hs * ws, np.float32)
-        step = 1 << 18
-        for s in range(0, hs * ws, step):
-            p[s : s + step] = self.model.predict_proba(flat[s : s + step])[:, cls]
-        p = p.reshape(hs, ws)
-        if st == 1:
-            return p
-        # sample positions are pixels 0, st, 2 st, ...: map every pixel to that grid
-        h, w = feats.shape[:2]
-        rows = np.minimum(np.arange(h, dtype=np.float32) / st, hs - 1)
-        cols = np.minimum(np.arange(w, dtype=np.float32) / st, ws - 1)
+        need = np.ones((hs, ws), bool)
+        if self.grid_step:
+            m = math.ceil(lander.footprint_diameter_m / 2.0 / scene.gsd_m) - st
+            h, w = scene.image.shape
+            rows, cols = grid_pixels(hs, st), grid_pixels(ws, st)
+            need = ((rows >= m) & (rows <= h - 1 - m))[:, None] & ((cols >= m) & (cols <= w - 1 - m))[None, :]
+        idx = np.flatnonzero(need.ravel())
+        p = np.zeros(hs * ws, np.float32)
+        chunk = 1 << 18
+        for s in range(0, idx.size, chunk):
+            p[idx[s : s + chunk]] = proba_safe(self.model, flat[idx[s : s + chunk]])
+        return p.reshape(hs, ws), st
+
+    def _to_pixels(self, p: NDArray[np.float32], st: int, shape: tuple[int, int]) -> NDArray[np.float32]:
+        """Grid P(safe) interpolated bilinearly to every pixel (sample positions o, o + st, ...)."""
+        hs, ws = p.shape
+        h, w = shape
+        o = st // 2 if self.grid_step else 0
+        rows = np.clip((np.arange(h, dtype=np.float32) - o) / st, 0, hs - 1)
+        cols = np.clip((np.arange(w, dtype=np.float32) - o) / st, 0, ws - 1)
         mx, my = np.meshgrid(cols, rows)
         return np.asarray(cv2.remap(p, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), np.float32)
 
     def __call__(self, scene: SceneInput) -> Detection:
         lander = get_lander(scene.lander)
-        p = self.probability(scene)
+        grid_p, st = self._grid_probability(scene)
+        p = grid_p if st == 1 else self._to_pixels(grid_p, st, scene.image.shape)
         m = math.ceil(lander.footprint_diameter_m / 2.0 / scene.gsd_m)
         inside = np.zeros(p.shape, bool)
         inside[m : p.shape[0] - m, m : p.shape[1] - m] = True
@@ -270,9 +317,18 @@ class Learned:
                 > lander.max_shadow_fraction
             )
             p = np.where(shaded, p * (0.999 * self.threshold), p).astype(np.float32)
-        land = p_safe_map(p, scene.gsd_m, lander.dispersion_sigma_m)
-        score = np.where(inside, land, -np.inf)
+        safety = safety_from_probability(p, self.threshold)
         sep = 3.0 * lander.dispersion_sigma_m / scene.gsd_m
-        return Detection(
-            safety=safety_from_probability(p, self.threshold), sites=best_score_sites(score, 5, sep)
-        )
+        if not self.grid_step:  # version 1: sites on every pixel
+            land = p_safe_map(p, scene.gsd_m, lander.dispersion_sigma_m)
+            return Detection(safety=safety, sites=best_score_sites(np.where(inside, land, -np.inf), 5, sep))
+        # version 2: P(safe landing) and the sites on the grid (the dispersion spans many steps)
+        at = np.ix_(grid_pixels(grid_p.shape[0], st), grid_pixels(grid_p.shape[1], st))
+        h, w = p.shape
+        on = (at[0] < h) & (at[1] < w)
+        r, c = np.minimum(at[0], h - 1), np.minimum(at[1], w - 1)
+        p_grid, in_grid = np.where(on, p[r, c], 0.0), on & inside[r, c]
+        land = p_safe_map(p_grid, scene.gsd_m * st, lander.dispersion_sigma_m)
+        picks = best_score_sites(np.where(in_grid, land, -np.inf), 5, sep / st)
+        sites = tuple(Site(float(r[int(q.row), 0]), float(c[0, int(q.col)]), q.score) for q in picks)
+        return Detection(safety=safety, sites=sites)

@@ -60,6 +60,8 @@ class PosadaConfig:
         klt_window_px, klt_fb_px, klt_min_distance_px: Lucas-Kanade window (px), the largest
             forward-backward tracking error kept (px), and the spacing of new keypoints
             from live tracks (px).
+        redetect_below: new keypoints are detected when fewer than this fraction of
+            ``orb_features`` points are live (1.0: at every frame).
         ba_iterations: bundle-adjustment iterations (Ceres).
         ba_max_points: the poses are adjusted on this many of the longest tracks; every
             track is then triangulated with the adjusted poses.
@@ -120,6 +122,7 @@ class PosadaConfig:
     klt_levels: int = 1
     klt_fb_px: float = 0.5
     klt_min_distance_px: int = 8
+    redetect_below: float = 1.0
     min_tri_angle_deg: float = 6.0
     ba_iterations: int = 30
     ba_max_points: int = 4000
@@ -178,6 +181,7 @@ class PosadaConfig:
         need(0 <= self.min_tri_angle_deg < 90, "min_tri_angle_deg", "in [0, 90)")
         need(self.ransac_px > 0 and self.max_reproj_px > 0, "ransac_px", "> 0 (and max_reproj_px > 0)")
         need(self.min_track >= 2, "min_track", ">= 2")
+        need(0.0 < self.redetect_below <= 1.0, "redetect_below", "in (0, 1]")
         need(5 <= self.klt_window_px <= 101, "klt_window_px", "in 5..101")
         need(0 <= self.klt_levels <= 6, "klt_levels", "in 0..6")
         need(

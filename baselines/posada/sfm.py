@@ -108,6 +108,7 @@ def track_features(
     cfg: PosadaConfig,
     poses: list[tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None,
     ground_z: float | None = None,
+    imgs: list[NDArray[np.uint8]] | None = None,
 ) -> tuple[list[Track], int]:
     """ORB keypoints tracked through the sequence with pyramidal Lucas-Kanade (Bouguet 2000).
 
@@ -122,49 +123,60 @@ def track_features(
     homography of the level ground plane (:func:`ground_homography`) and the points are
     refined against that warped frame. Every step is checked by
     tracking back (forward-backward error <= ``klt_fb_px``) and by a fundamental matrix
-    (USAC-MAGSAC, ``ransac_px``); lost points are replaced by new ORB keypoints away from
-    the live ones. Returns the tracks of at least ``min_track`` frames and the number of
-    keypoints detected.
+    (USAC-MAGSAC, ``ransac_px``); when fewer than ``redetect_below`` x ``orb_features``
+    points are live, new ORB keypoints away from the live ones top them up. Returns the
+    tracks of at least ``min_track`` frames (in the order they ended, then by birth) and
+    the number of keypoints detected. ``imgs``: the frames as :func:`_u8` gives them.
     """
-    imgs = [_u8(f.image) for f in frames]
+    imgs = imgs if imgs is not None else [_u8(f.image) for f in frames]
     h, w = imgs[0].shape
     lk: dict[str, Any] = {"winSize": (cfg.klt_window_px, cfg.klt_window_px), "maxLevel": cfg.klt_levels,
           "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)}  # fmt: skip
-    done: list[Track] = []
     live_pts = _detect(imgs[0], np.full((h, w), 255, np.uint8), cfg.orb_features, cfg)
-    live_hist: list[list[tuple[int, float, float]]] = [[(0, float(x), float(y))] for x, y in live_pts]
+    live_ids = np.arange(len(live_pts), dtype=np.int64)  # ids grow with birth: the live list stays sorted
+    seen = [(live_ids, np.zeros(len(live_pts), np.int64), live_pts)]  # (ids, frame, (x, y)) per frame
     n_detected = len(live_pts)
-
-    def retire(idx: NDArray[np.int64]) -> None:
-        for i in idx:
-            hist = live_hist[i]
-            if len(hist) >= cfg.min_track:
-                fr = np.array([k for k, _, _ in hist], np.int64)
-                uv = np.array([(x + 0.5, y + 0.5) for _, x, y in hist])
-                done.append((fr, uv))
-
     for k in range(1, len(frames)):
         if len(live_pts):
             homography = None
             if poses is not None and ground_z is not None:
                 homography = ground_homography(frames[k].K, poses[k - 1], poses[k], ground_z)
             nxt, ok = _track_step(imgs[k - 1], imgs[k], live_pts, homography, lk, cfg)
-            retire(np.flatnonzero(~ok))
-            keep = np.flatnonzero(ok)
-            live_pts = np.asarray(nxt[keep], np.float32)
-            live_hist = [live_hist[i] for i in keep]
-            for hist, (x, y) in zip(live_hist, live_pts, strict=True):
-                hist.append((k, float(x), float(y)))
-        if k < len(frames) - cfg.min_track + 1:  # a new point could still reach min_track
+            live_ids, live_pts = live_ids[ok], np.asarray(nxt[ok], np.float32)
+            seen.append((live_ids, np.full(len(live_ids), k, np.int64), live_pts))
+        want = cfg.orb_features - len(live_pts)
+        late = k >= len(frames) - cfg.min_track + 1  # a new point could no longer reach min_track
+        if not late and want > 0 and len(live_pts) < cfg.redetect_below * cfg.orb_features:
             mask = np.full((h, w), 255, np.uint8)
             for x, y in live_pts:
                 cv2.circle(mask, (int(x), int(y)), cfg.klt_min_distance_px, 0, -1)
-            new = _detect(imgs[k], mask, cfg.orb_features - len(live_pts), cfg)
+            new = _detect(imgs[k], mask, want, cfg)
+            new_ids = np.arange(n_detected, n_detected + len(new), dtype=np.int64)
             n_detected += len(new)
             live_pts = np.vstack([live_pts.reshape(-1, 2), new]).astype(np.float32)
-            live_hist += [[(k, float(x), float(y))] for x, y in new]
-    retire(np.arange(len(live_hist), dtype=np.int64))
-    return done, n_detected
+            live_ids = np.concatenate([live_ids, new_ids])
+            seen.append((new_ids, np.full(len(new), k, np.int64), new))
+    return _assemble_tracks(seen, cfg.min_track), n_detected
+
+
+def _assemble_tracks(
+    seen: list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float32]]], min_track: int
+) -> list[Track]:
+    """Tracks of at least ``min_track`` frames from every (ids, frame, (x, y)) sighting, ordered
+    by the frame each was last seen in, then by id (the order they were retired in as they
+    were lost, the survivors last); pixel (x, y) in the COLMAP convention (+0.5)."""
+    ids = np.concatenate([a for a, _, _ in seen])
+    fr = np.concatenate([b for _, b, _ in seen])
+    xy = np.concatenate([c.reshape(-1, 2) for _, _, c in seen]).astype(np.float64) + 0.5
+    order = np.lexsort((fr, ids))
+    ids, fr, xy = ids[order], fr[order], xy[order]
+    starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+    ends = np.r_[starts[1:], ids.size]
+    long = (ends - starts) >= min_track
+    starts, ends = starts[long], ends[long]
+    last = fr[ends - 1]
+    done = np.lexsort((ids[starts], last))
+    return [(fr[starts[i] : ends[i]].copy(), xy[starts[i] : ends[i]].copy()) for i in done]
 
 
 def _track_step(
@@ -309,7 +321,8 @@ def reconstruct(frames: tuple[DescentFrame, ...], cfg: PosadaConfig) -> Cloud:
         klt_levels=3,
         klt_window_px=21,
     )
-    trks, _ = track_features(frames, first)
+    imgs = [_u8(f.image) for f in frames]
+    trks, _ = track_features(frames, first, imgs=imgs)
     tick("klt_pass1")
     pts, ok = initial_points(trks, P, nav_c)
     trks = [tr for tr, o in zip(trks, ok, strict=True) if o]
@@ -321,7 +334,7 @@ def reconstruct(frames: tuple[DescentFrame, ...], cfg: PosadaConfig) -> Cloud:
         return empty
     ground_z = float(np.median(pts[ok, 2]))
     tick("ba_pass1")
-    trks, empty.n_features = track_features(frames, cfg, poses, ground_z)
+    trks, empty.n_features = track_features(frames, cfg, poses, ground_z, imgs)
     empty.n_tracks = len(trks)
     tick("klt_pass2")
     pts, ok = initial_points(trks, P, nav_c)

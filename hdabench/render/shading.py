@@ -103,9 +103,9 @@ def _surface(x, y, x0, y0, gsd, normals, albedo, todo, n_out, a_out):  # type: i
         r = (y0 - y[i]) / gsd
         if not (c >= 0 and r >= 0 and c <= cols - 1 and r <= rows - 1):
             continue
-        r0 = int(math.floor(r))  # np.clip(floor(r), 0, rows - 2)
+        r0 = math.floor(r)  # np.clip(floor(r), 0, rows - 2)
         r0 = 0 if r0 < 0 else (rows - 2 if r0 > rows - 2 else r0)
-        c0 = int(math.floor(c))
+        c0 = math.floor(c)
         c0 = 0 if c0 < 0 else (cols - 2 if c0 > cols - 2 else c0)
         fr = min(max(r - r0, 0.0), 1.0)
         fc = min(max(c - c0, 0.0), 1.0)
