@@ -110,22 +110,39 @@ def frame_against_casts(scene3d, cam, R, t, inc, az, sensor, repeats: int = 5) -
 
 
 def three_d(scene, n_frames: int) -> None:  # type: ignore[no-untyped-def]
-    """posada's 3D branch on the scene (through the method API), its times and DEM scores."""
+    """posada's 3D branch on the scene (through the method API), version 3 (0.1.1's
+    defaults) and version 4 one after the other: times, stage times and DEM scores."""
+    import open3d  # noqa: F401  (imported once here, so neither version's time holds it)
+
     from hdabench.baselines.posada import Posada
     from hdabench.metrics import recon_v1
 
-    method = Posada(branches="3d")
-    t0 = time.perf_counter()
-    res = method.run(scene.input)
-    t = time.perf_counter() - t0
-    goal = 10.0 if n_frames <= 20 else 15.0
-    print(f"{f'posada 3D branch, {n_frames} frames, s':<44} {t:10.2f} {goal:8.1f}")
-    if res.terrain is not None:
-        for k, v in res.terrain.times_s.items():
-            print(f"  {k:<42} {v:10.2f}")
+    goal_ratio = 8.0 / 14.8  # issue 27: <= 8 s at 50 frames, from 14.8 s
+    runs = {}
+    for name, method in (
+        ("version 3", Posada(version=3, branches="3d")),
+        ("version 4", Posada(branches="3d")),
+    ):
+        t0 = time.perf_counter()
+        res = method.run(scene.input)
+        runs[name] = (time.perf_counter() - t0, res)
+    t3, t4 = runs["version 3"][0], runs["version 4"][0]
+    print(f"posada 3D branch, {n_frames} frames (s)")
+    print(
+        f"  version 3 {t3:8.2f}   version 4 {t4:8.2f}   ratio {t4 / t3:.2f} "
+        f"(goal <= {goal_ratio:.2f}: 8 s of 14.8 s)"
+    )
+    for name, (_, res) in runs.items():
+        if res.terrain is None:
+            print(f"  {name}: no reconstruction")
+            continue
+        stages = "  ".join(f"{k} {v:.2f}" for k, v in res.terrain.times_s.items())
         m = recon_v1.score_dem(res.terrain.dem, scene.truth)
-        print(f"{'dem_rmse_m (this scene)':<44} {m['dem_rmse_m']:10.3f} {0.15:8.2f}")
-        print(f"{'dem_coverage_lit (this scene)':<44} {m['dem_coverage_lit']:10.3f} {0.8:8.2f}")
+        print(
+            f"  {name}: dem_rmse_m {m['dem_rmse_m']:.4f} (goal 0.15), "
+            f"coverage_lit {m['dem_coverage_lit']:.3f}"
+        )
+        print(f"    {stages}")
 
 
 if __name__ == "__main__":

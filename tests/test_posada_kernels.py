@@ -107,6 +107,8 @@ def test_version_3_keeps_its_defaults_and_version_4_its_own():
     assert Posada().version == "4" and Posada().config.slic_work_px == 256
     v3 = Posada(version=3)
     assert v3.version == "3" and v3.config.slic_work_px == 512
+    assert (v3.config.redetect_below, v3.config.ba_iterations) == (1.0, 30)
+    assert (Posada().config.redetect_below, Posada().config.ba_iterations) == (0.8, 15)
     assert Posada(version="3", slic_work_px=128).config.slic_work_px == 128  # a parameter still wins
     with pytest.raises(InputError, match="version '9' is not available"):
         Posada(version=9)

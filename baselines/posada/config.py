@@ -61,7 +61,7 @@ class PosadaConfig:
             forward-backward tracking error kept (px), and the spacing of new keypoints
             from live tracks (px).
         redetect_below: new keypoints are detected when fewer than this fraction of
-            ``orb_features`` points are live (1.0: at every frame).
+            ``orb_features`` points are live (1.0: at every frame, as before version 4).
         ba_iterations: bundle-adjustment iterations (Ceres).
         ba_max_points: the poses are adjusted on this many of the longest tracks; every
             track is then triangulated with the adjusted poses.
@@ -122,9 +122,9 @@ class PosadaConfig:
     klt_levels: int = 1
     klt_fb_px: float = 0.5
     klt_min_distance_px: int = 8
-    redetect_below: float = 1.0
+    redetect_below: float = 0.8
     min_tri_angle_deg: float = 6.0
-    ba_iterations: int = 30
+    ba_iterations: int = 15
     ba_max_points: int = 4000
     max_reproj_px: float = 1.5
     sor_neighbours: int = 16

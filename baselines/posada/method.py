@@ -18,7 +18,10 @@ from hdabench.model.scene import SceneInput
 from hdabench.util.errors import InputError
 
 # the defaults that differ from the current ones, per selectable version (``--param version=``)
-VERSION_DEFAULTS: dict[str, dict[str, Any]] = {"4": {}, "3": {"slic_work_px": 512}}
+VERSION_DEFAULTS: dict[str, dict[str, Any]] = {
+    "4": {},
+    "3": {"slic_work_px": 512, "redetect_below": 1.0, "ba_iterations": 30},
+}
 PRIOR_SIGMA_M = 4.0  # the plane sweep searches about the sparse cloud smoothed at this scale
 
 
@@ -153,9 +156,12 @@ class Posada:
     ``version`` 4 runs SLICO on a 256 px working frame (512 before): at the thesis' 2560 px
     frame the superpixels take a quarter of the time, and on the 32 train, val and test
     scenes of synth-moon-v1 the scores are those of version 3 within one scene's flip
-    (docs/posada.md). Its other stages give version 3's pixels bit for bit, faster
-    (:mod:`.kernels`). ``--param version=3`` gives version 3 (its defaults, its version in
-    the run record).
+    (docs/posada.md). Its other 2D stages give version 3's pixels bit for bit, faster
+    (:mod:`.kernels`). In the 3D branch it tops the tracks up with new keypoints only when
+    fewer than 80 % of them are live (``redetect_below``; every frame before) and runs 15
+    bundle-adjustment iterations (30 before): half the time at 50 frames, the same DEM
+    error on the benchmark's descent. ``--param version=3`` gives version 3 (its defaults,
+    its version in the run record).
     """
 
     version = "4"
