@@ -180,3 +180,26 @@ def test_branch_parameter_errors() -> None:
     assert resolve_branches(PosadaConfig(), has_frames=False) == "2d"
     with pytest.raises(InputError, match="needs descent frames"):
         resolve_branches(PosadaConfig(branches="3d"), has_frames=False)
+
+
+def test_the_3d_branch_gives_the_same_cloud_on_a_rerun_with_one_ceres_thread(
+    plane_cloud: sfm.Cloud, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Determinism (issue 27): every bundle adjustment runs on one Ceres thread (two threads
+    gave other fifth decimals from run to run on synth-moon-descent-v1), and a rerun gives
+    the same cloud and poses bit for bit."""
+    import pycolmap
+
+    seen: list[int] = []
+    make = pycolmap.create_default_bundle_adjuster
+
+    def spy(opts, config, rec):  # type: ignore[no-untyped-def]
+        seen.append(int(opts.ceres.solver_options.num_threads))
+        return make(opts, config, rec)
+
+    monkeypatch.setattr(pycolmap, "create_default_bundle_adjuster", spy)
+    frames, _ = _surface_sequence("plane")
+    again = sfm.reconstruct(frames, PosadaConfig(orb_features=1500, min_tri_angle_deg=2.0))
+    assert seen and set(seen) == {1}, f"bundle adjustment threads: {seen}"
+    assert np.array_equal(again.points, plane_cloud.points)
+    assert np.array_equal(again.centres_refined, plane_cloud.centres_refined)

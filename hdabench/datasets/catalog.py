@@ -34,14 +34,16 @@ class SuiteDef:
     frames: int = 0  # descent frames per scene (the sequence track); 0: none
     frame_px: int = 1024
     approach: GlideApproach | None = None  # None: the default glide of hdabench.render.trajectory
+    split_cycle: tuple[str, ...] = ("test", "val", "train", "train")  # with one replicate (below)
 
     def specs(self, seed: int | None = None) -> list[tuple[SceneSpec | DescentSpec, str]]:
         """Every scene spec with its split (train / val / test), in build order.
 
         Replicate 0 of every (class, sun) cell is train; replicate 1 is test or val
         alternating over the cells; further replicates are train. With one replicate, the
-        cells cycle test, val, train, train along each class's sun elevations (shifted by
-        one per class), so every class and every sun elevation has one test scene.
+        cells cycle through ``split_cycle`` (test, val, train, train) along each class's sun
+        elevations (shifted by one per class), so every class and every sun elevation has
+        test scenes.
         """
         s = self.seed if seed is None else seed
         out: list[tuple[SceneSpec | DescentSpec, str]] = []
@@ -50,7 +52,7 @@ class SuiteDef:
             for ei, elev in enumerate(self.sun_elevations_deg):
                 for rep in range(self.replicates):
                     if self.replicates == 1:  # one scene per cell: each class has a test and a val scene
-                        split = ("test", "val", "train", "train")[(ci + ei) % 4]
+                        split = self.split_cycle[(ci + ei) % len(self.split_cycle)]
                     else:
                         split = "train" if rep != 1 else ("test" if (ci + ei) % 2 == 0 else "val")
                     spec = SceneSpec(
@@ -118,6 +120,22 @@ SUITES: dict[str, SuiteDef | DrawnSuiteDef] = {
         gsd_m=0.1,
         seed=2027,
         frames=20,
+    ),
+    "synth-moon-descent-v2": SuiteDef(
+        name="synth-moon-descent-v2",
+        description=(
+            "24 lunar descent scenes (12 test, 8 val, 4 train): 4 terrain classes x 6 sun elevations "
+            "5-20 deg, 1024x1024 landing areas at 0.1 m/px, each with 20 perspective frames of 1024x1024 "
+            "from 400 m to 150 m (sequence track)"
+        ),
+        classes=MOON_CLASSES,
+        sun_elevations_deg=(5.0, 8.0, 11.0, 14.0, 17.0, 20.0),
+        replicates=1,
+        size=1024,
+        gsd_m=0.1,
+        seed=2029,
+        frames=20,
+        split_cycle=("test", "val", "test", "train", "test", "val"),
     ),
 }
 
