@@ -133,7 +133,7 @@ SUITES: dict[str, SuiteDef | DrawnSuiteDef] = {
         replicates=1,
         size=1024,
         gsd_m=0.1,
-        seed=2029,
+        seed=2030,
         frames=20,
         split_cycle=("test", "val", "test", "train", "test", "val"),
     ),
