@@ -7,7 +7,8 @@ Needs the suite built (``hdabench build synth-moon-v1``). Writes the train tiles
 npz) into a temporary folder, fits ``learned`` with its default parameters on them, and
 prints the tiling and fitting times beside the goal (training <= 10 minutes on 2 cores),
 then the mean time of one method call on the first ``--scenes`` test scenes for
-``learned`` and ``posada`` and their ratio.
+``learned`` (version 2, and version 1 fitted on the same tiles; goal 0.5 s, issue 27) and
+``posada``, and their ratios.
 """
 
 from __future__ import annotations
@@ -25,9 +26,11 @@ from hdabench.io.scene_io import read_scene_input
 from hdabench.methods.registry import load_method
 
 GOAL_FIT_S = 600.0
+GOAL_CALL_S = 0.5  # issue 27: one 1024^2 scene
 
 
 def _per_call(method: object, scenes: list) -> float:  # type: ignore[type-arg]
+    method(scenes[0])  # type: ignore[operator]  # warm up: numba kernels load from their cache
     t0 = time.perf_counter()
     for s in scenes:
         method(s)  # type: ignore[operator]
@@ -45,12 +48,16 @@ def main() -> None:
         t0 = time.perf_counter()
         rep = write_tiles(a.suite, out, split="train", size=256, stride=256, fmt="npz")
         tiles_s = time.perf_counter() - t0
-        m = Learned()
+        m, m1 = Learned(), Learned(version=1)
         t0 = time.perf_counter()
         m.fit(TileDataset(out, split="train"))
         fit_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        m1.fit(TileDataset(out, split="train"))
+        fit1_s = time.perf_counter() - t0
     scenes = [read_scene_input(ref.folder / "scenes" / s) for s in ref.scene_ids("test")[: a.scenes]]
     learned_s = _per_call(m, scenes)
+    learned1_s = _per_call(m1, scenes)
     posada_s = _per_call(load_method("posada").method, scenes)
     cpus = len(os.sched_getaffinity(0))
     print(
@@ -58,10 +65,14 @@ def main() -> None:
         f"{m.fit_report['n_samples']} samples, {cpus} CPUs"
     )
     print(f"{'train tiles, s':<26} {tiles_s:8.1f}")
-    print(f"{'fit, s':<26} {fit_s:8.1f}   goal {GOAL_FIT_S:.0f} s (ratio {fit_s / GOAL_FIT_S:.2f})")
     print(
-        f"{'learned per scene, s':<26} {learned_s:8.2f}   posada {posada_s:.2f} s "
-        f"(ratio {learned_s / posada_s:.1f})"
+        f"{'fit, s':<26} {fit_s:8.1f}   goal {GOAL_FIT_S:.0f} s (ratio {fit_s / GOAL_FIT_S:.2f}); "
+        f"version 1 {fit1_s:.1f} s"
+    )
+    print(
+        f"{'learned per scene, s':<26} {learned_s:8.2f}   goal {GOAL_CALL_S:.2f} s; "
+        f"version 1 {learned1_s:.2f} s "
+        f"(ratio {learned_s / learned1_s:.2f}); posada {posada_s:.2f} s (ratio {learned_s / posada_s:.1f})"
     )
 
 
