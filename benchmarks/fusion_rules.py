@@ -11,7 +11,9 @@ better single branch on both (issue 27's goal for ``2d+3d``). Rules:
 * ``mask``: a cell is free where the 2D occupancy grid frees it and the 3D score shows no
   clear hazard (score < ``fuse_hazard_score``); the default, with the threshold 0.3;
 * ``veto``: the 2D safety map and sites, with the 3D score vetoing cells below the threshold;
-* the same two at other thresholds.
+* the same two at other thresholds;
+* ``... img``: the same, with the sites ranked by the 2D map's image stand-ins instead of
+  the plane fits on the cloud (``fuse_site_score=image``).
 """
 
 from __future__ import annotations
@@ -33,6 +35,11 @@ RULES: tuple[tuple[str, str, dict[str, object]], ...] = (
     ("3d", "3d", {}),
     *((f"mask {t:g}", "2d+3d", {"fuse_mode": "mask", "fuse_hazard_score": t}) for t in (0.1, 0.2, 0.3, 0.4)),
     *((f"veto {t:g}", "2d+3d", {"fuse_mode": "veto", "fuse_hazard_score": t}) for t in (0.1, 0.2, 0.3, 0.4)),
+    *(
+        (f"{m} {t:g} img", "2d+3d", {"fuse_mode": m, "fuse_hazard_score": t, "fuse_site_score": "image"})
+        for m in ("mask", "veto")
+        for t in (0.2, 0.3, 0.4)
+    ),
 )
 
 

@@ -78,6 +78,9 @@ class PosadaConfig:
         fuse_mode: ``mask``: 3D hazards are occupied cells before the safe centres and sites
             are found; ``veto``: the 2D map's safe centres and sites, those the 3D score calls
             hazards (below ``fuse_hazard_score``; sites below 0.5) removed.
+        fuse_site_score: with the 3D branch, ``plane-fit`` scores the sites' slope and
+            roughness by the plane fits on the cloud (the thesis' J); ``image`` keeps the 2D
+            map's image stand-ins (the ranking of the 2D map alone).
         dense: run the plane sweep (:mod:`.dense`) for the DEM; else grid the sparse cloud.
         dense_cell_m, dense_range_m, dense_step_m: sweep cell size, search half-range about
             the sparse prior, and height step (m).
@@ -134,6 +137,7 @@ class PosadaConfig:
     site_min_points: int = 6
     fuse_hazard_score: float = 0.3
     fuse_mode: str = "mask"
+    fuse_site_score: str = "plane-fit"
     dense: bool = True
     dense_cell_m: float = 0.2
     dense_range_m: float = 3.0
@@ -201,6 +205,7 @@ class PosadaConfig:
         need(self.site_min_points >= 3, "site_min_points", ">= 3")
         need(0 <= self.fuse_hazard_score <= 1, "fuse_hazard_score", "in [0, 1]")
         need(self.fuse_mode in ("mask", "veto"), "fuse_mode", "mask or veto")
+        need(self.fuse_site_score in ("plane-fit", "image"), "fuse_site_score", "plane-fit or image")
         need(0 < self.dense_cell_m <= 5 and 0 < self.dense_step_m <= self.dense_range_m <= 50, "dense_step_m",
              "in (0, dense_range_m], with dense_range_m <= 50 and dense_cell_m in (0, 5]")  # fmt: skip
         need(2 <= self.dense_frames <= 100 and 2 <= self.dense_min_views <= self.dense_frames, "dense_frames",

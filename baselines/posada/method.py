@@ -119,11 +119,13 @@ def run_pipeline(
         usable = usable or branches == "3d"
         radius_m = lander.footprint_diameter_m / 2.0
 
-        def measured(r: int, c: int) -> tuple[float, float, float, float] | None:
+        def plane_fit(r: int, c: int) -> tuple[float, float, float, float] | None:
             fit = terrain.planes.at(r, c, radius_m, cfg.site_min_points)
             if fit is None:
                 return None
             return fit.slope_deg, fit.roughness_m, lander.max_slope_deg, lander.max_roughness_m
+
+        measured = plane_fit if cfg.fuse_site_score == "plane-fit" else None
 
     safety, dist, cands = stages.safety_and_sites(free, img01, usable, r_fp, r_vfde, gsd_m, cfg, measured)
     if terrain is not None and branches == "2d+3d" and cfg.fuse_mode == "veto":
