@@ -9,11 +9,11 @@ false_safe_rate beside the single branches', and whether it is at least as good 
 better single branch on both (issue 27's goal for ``2d+3d``). Rules:
 
 * ``mask``: a cell is free where the 2D occupancy grid frees it and the 3D score shows no
-  clear hazard (score < ``fuse_hazard_score``); the default, with the threshold 0.3;
+  clear hazard (score < ``fuse_hazard_score``); version 3's rule, with the threshold 0.3;
 * ``veto``: the 2D safety map and sites, with the 3D score vetoing cells below the threshold;
 * the same two at other thresholds;
 * ``... img``: the same, with the sites ranked by the 2D map's image stand-ins instead of
-  the plane fits on the cloud (``fuse_site_score=image``).
+  the plane fits on the cloud (``fuse_site_score=image``); ``veto 0.4 img`` is version 4's.
 """
 
 from __future__ import annotations
@@ -33,8 +33,11 @@ from hdabench.methods.contract import Detection
 RULES: tuple[tuple[str, str, dict[str, object]], ...] = (
     ("2d", "2d", {}),
     ("3d", "3d", {}),
-    *((f"mask {t:g}", "2d+3d", {"fuse_mode": "mask", "fuse_hazard_score": t}) for t in (0.1, 0.2, 0.3, 0.4)),
-    *((f"veto {t:g}", "2d+3d", {"fuse_mode": "veto", "fuse_hazard_score": t}) for t in (0.1, 0.2, 0.3, 0.4)),
+    *(
+        (f"{m} {t:g}", "2d+3d", {"fuse_mode": m, "fuse_hazard_score": t, "fuse_site_score": "plane-fit"})
+        for m in ("mask", "veto")
+        for t in (0.1, 0.2, 0.3, 0.4)
+    ),
     *(
         (f"{m} {t:g} img", "2d+3d", {"fuse_mode": m, "fuse_hazard_score": t, "fuse_site_score": "image"})
         for m in ("mask", "veto")

@@ -78,9 +78,12 @@ class PosadaConfig:
         fuse_mode: ``mask``: 3D hazards are occupied cells before the safe centres and sites
             are found; ``veto``: the 2D map's safe centres and sites, those the 3D score calls
             hazards (below ``fuse_hazard_score``; sites below 0.5) removed.
-        fuse_site_score: with the 3D branch, ``plane-fit`` scores the sites' slope and
-            roughness by the plane fits on the cloud (the thesis' J); ``image`` keeps the 2D
-            map's image stand-ins (the ranking of the 2D map alone).
+        fuse_site_score: in ``2d+3d``, ``plane-fit`` scores the sites' slope and roughness
+            by the plane fits on the cloud (the thesis' J); ``image`` keeps the 2D map's image
+            stand-ins (the ranking of the 2D map alone). ``3d`` always uses the plane fits.
+            Version 4's fusion (``veto``, 0.4, ``image``) was chosen on val
+            (``benchmarks/fusion_rules.py``, docs/posada.md); version 3's was ``mask``, 0.3,
+            ``plane-fit``.
         dense: run the plane sweep (:mod:`.dense`) for the DEM; else grid the sparse cloud.
         dense_cell_m, dense_range_m, dense_step_m: sweep cell size, search half-range about
             the sparse prior, and height step (m).
@@ -135,9 +138,9 @@ class PosadaConfig:
     dem_sigma_m: float = 1.0
     dem_min_support: float = 3.0
     site_min_points: int = 6
-    fuse_hazard_score: float = 0.3
-    fuse_mode: str = "mask"
-    fuse_site_score: str = "plane-fit"
+    fuse_hazard_score: float = 0.4
+    fuse_mode: str = "veto"
+    fuse_site_score: str = "image"
     dense: bool = True
     dense_cell_m: float = 0.2
     dense_range_m: float = 3.0

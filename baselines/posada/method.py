@@ -20,7 +20,14 @@ from hdabench.util.errors import InputError
 # the defaults that differ from the current ones, per selectable version (``--param version=``)
 VERSION_DEFAULTS: dict[str, dict[str, Any]] = {
     "4": {},
-    "3": {"slic_work_px": 512, "redetect_below": 1.0, "ba_iterations": 30},
+    "3": {
+        "slic_work_px": 512,
+        "redetect_below": 1.0,
+        "ba_iterations": 30,
+        "fuse_mode": "mask",
+        "fuse_hazard_score": 0.3,
+        "fuse_site_score": "plane-fit",
+    },
 }
 PRIOR_SIGMA_M = 4.0  # the plane sweep searches about the sparse cloud smoothed at this scale
 
@@ -125,7 +132,7 @@ def run_pipeline(
                 return None
             return fit.slope_deg, fit.roughness_m, lander.max_slope_deg, lander.max_roughness_m
 
-        measured = plane_fit if cfg.fuse_site_score == "plane-fit" else None
+        measured = plane_fit if branches == "3d" or cfg.fuse_site_score == "plane-fit" else None
 
     safety, dist, cands = stages.safety_and_sites(free, img01, usable, r_fp, r_vfde, gsd_m, cfg, measured)
     if terrain is not None and branches == "2d+3d" and cfg.fuse_mode == "veto":
@@ -162,7 +169,11 @@ class Posada:
     (:mod:`.kernels`). In the 3D branch it tops the tracks up with new keypoints only when
     fewer than 80 % of them are live (``redetect_below``; every frame before) and runs 15
     bundle-adjustment iterations (30 before): half the time at 50 frames, the same DEM
-    error on the benchmark's descent. ``--param version=3`` gives version 3 (its defaults,
+    error on the benchmark's descent. Its fusion (``2d+3d``) keeps the 2D map's safe
+    centres and sites, ranked as the 2D map ranks them, and removes those the 3D score
+    calls hazards (``veto`` at 0.4, sites by the image stand-ins; chosen on val, where it
+    is the first rule at least as good as the better branch on both p_safe_top1 and the
+    false-safe rate). ``--param version=3`` gives version 3 (its defaults,
     its version in the run record).
     """
 
