@@ -49,6 +49,13 @@ def test_normalise_with_non_finite_pixels_equals_the_float64_reference():
     want = np.clip((ref - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
     got, ok = stages.normalise(x)
     assert ok and np.array_equal(got, want)
+    for odd in (x.astype(np.float16), x > 0.5, (np.nan_to_num(x) * 100).astype(np.int8)):
+        ref = odd.astype(np.float64)
+        keep = np.isfinite(ref)
+        ref = np.where(keep, ref, np.median(ref[keep]))
+        lo, hi = np.percentile(ref, [0.1, 99.9])
+        want = np.clip((ref - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
+        assert np.array_equal(stages.normalise(odd)[0], want), odd.dtype
     with pytest.raises(InputError, match="2-D"):
         stages.normalise(np.zeros((3, 4, 5), np.float32))
 

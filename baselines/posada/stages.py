@@ -33,6 +33,8 @@ def normalise(image: NDArray[np.generic]) -> tuple[NDArray[np.float32], bool]:
         raise InputError(f"posada: the image must be a 2-D array, got shape {x.shape}")
     if x.dtype.kind not in "biuf":
         x = x.astype(np.float64)
+    elif x.dtype.kind == "f" and x.dtype.itemsize < 4:  # float16: numba has no such type (exact)
+        x = x.astype(np.float32)
     if x.dtype.kind == "f" and (n_finite := kernels.count_finite(x)) < x.size:
         if n_finite == 0:
             return np.zeros(x.shape, np.float32), False
