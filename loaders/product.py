@@ -281,11 +281,16 @@ def read_physical(
         data = src.read(band, window=window, masked=True)
     except RasterioIOError as err:
         raise InputError(f"{src.name}: data cannot be read (truncated or corrupt file?): {err}") from None
-    raw = np.asarray(data.data, dtype=np.float64)
+    # in place, one float64 array: the same values as np.where(mask, nan, raw * scale + offset - ref)
+    out = np.array(data.data, dtype=np.float64)
     mask = np.ma.getmaskarray(data)
+    del data
     if phys.nodata is not None:
-        mask = mask | (raw == phys.nodata)
-    out = np.where(mask, np.nan, raw * phys.scale + phys.offset - phys.reference_m)
+        mask |= out == phys.nodata
+    out *= phys.scale
+    out += phys.offset
+    out -= phys.reference_m
+    out[mask] = np.nan
     out[~np.isfinite(out)] = np.nan
     return out
 

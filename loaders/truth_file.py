@@ -4,9 +4,9 @@ windowed writes.
 The DEM is opened through :mod:`hdabench.loaders.dem`, the same path ``ingest`` uses
 (label parsers, mission quirk table, physical heights, one ground-spacing check), and is
 never read whole: it is cut into tiles of ``tile`` x ``tile`` landing centres
-(:func:`hdabench.util.windows.tile_windows`), each read with a halo of the footprint
-radius (no-data beyond the raster edge), its truth computed in memory and written into a
-tiled GeoTIFF on the same grid and CRS. With ``bbox`` only that region is processed and the
+(:func:`hdabench.util.windows.tile_windows`), each with a halo of the footprint radius
+(no-data beyond the raster edge; a few neighbouring tiles are read in one call), its truth
+computed in memory and written into a tiled GeoTIFF on the same grid and CRS. With ``bbox`` only that region is processed and the
 output covers it. The output is written to a temporary file and renamed into place, so a
 failed run leaves no partial output.
 """
@@ -45,13 +45,17 @@ from hdabench.util.memory import release_freed_memory
 from hdabench.util.windows import tile_windows
 
 BANDS = ("slope_deg", "roughness_m", "safe", "valid")
-# output codecs: zstd (level 1) writes the same size as deflate about 3x faster (issue 27);
+# output codecs: zstd (level 1) with horizontal differencing (predictor 2, on the float32 words:
+# lossless) writes 15 % more than deflate's floating-point predictor, 5x faster (issue 27);
 # deflate is what 0.1 wrote, for readers whose GDAL predates zstd (2.3); none is fastest, 3x larger
 COMPRESSION: dict[str, dict[str, object]] = {
-    "zstd": {"compress": "zstd", "zstd_level": 1, "predictor": 3},
+    "zstd": {"compress": "zstd", "zstd_level": 1, "predictor": 2},
     "deflate": {"compress": "deflate", "predictor": 3},
     "none": {},
 }
+# tiles read in one call: at most UNIT_TILES of a tile row, and UNIT_BYTES of padded heights
+UNIT_TILES = 4
+UNIT_BYTES = 256 * 2**20
 
 
 @dataclass(frozen=True)
@@ -93,9 +97,10 @@ def truth_file(
         raise InputError(f"tile must be at least 16 px, got {tile}")
     if compress not in COMPRESSION:
         raise InputError(f"unknown compression {compress!r}; use one of {', '.join(COMPRESSION)}")
-    # GDAL's block cache defaults to 5 % of RAM; a tile at a time needs far less. Blocks are
-    # compressed on every CPU (GDAL_NUM_THREADS): the kernels are idle while a tile is written
-    env = rasterio.Env(GDAL_CACHEMAX=256, GDAL_NUM_THREADS="ALL_CPUS")
+    # GDAL's block cache defaults to 5 % of RAM; a unit at a time needs far less. No
+    # GDAL_NUM_THREADS here: it also decodes the DEM's blocks on threads, which for a striped
+    # GeoTIFF of one-line strips took twice as long (the writer's own NUM_THREADS compresses)
+    env = rasterio.Env(GDAL_CACHEMAX=256)
     with env, open_dem(dem_path, gsd_m, bbox, body=body) as dem:
         return _truth_file(dem, out_path, lander, definition, shadow_path, step_deg, tile, progress, compress)
 
@@ -132,10 +137,11 @@ def _truth_file(
         "driver": "GTiff", "width": width, "height": height, "count": len(BANDS), "dtype": "float32",
         "crs": crs, "transform": transform, "nodata": None,
         "tiled": True, "blockxsize": 256, "blockysize": 256, **COMPRESSION[compress],
-        "interleave": "band", "BIGTIFF": "IF_SAFER",
+        "interleave": "band", "BIGTIFF": "IF_SAFER", "num_threads": "ALL_CPUS",
     }  # fmt: skip
     n_valid = n_safe = 0
     windows = tile_windows(height, width, tile)
+    units = _read_units(windows, halo)
     try:
         with atomic_path(out_path, suffix=".tif") as tmp:
             with rasterio.open(tmp, "w", **profile) as dst:
@@ -147,22 +153,28 @@ def _truth_file(
                     gsd_m=repr(gsd),
                     orientation_step_deg=repr(step_deg),
                 )
-                for done, (r, c, h, w) in enumerate(windows):
-                    z = read_window(dem, row0 + r, col0 + c, h, w, halo)
-                    shade = None
-                    if shadow_src is not None:
-                        s = _read_mask(shadow_src, row0 + r, col0 + c, h, w, halo)
-                        shade = s > 0.5
-                    tm = truth_padded(z, lander, grid, definition, shade, step_deg)
-                    # all bands of a window in one write: no block is compressed twice
-                    bands = np.stack([tm.slope_deg, tm.roughness_m, tm.safe, tm.valid]).astype(np.float32)
-                    dst.write(bands, window=Window(c, r, w, h))
-                    n_valid += int(tm.valid.sum())
-                    n_safe += int(tm.safe.sum())
-                    del tm, bands, z
-                    release_freed_memory()
-                    if progress is not None:
-                        progress(done + 1, len(windows))
+                # reads and writes run between the kernels, not beside them: the kernels' threads
+                # are statically scheduled over both cores, so a reader or writer thread beside
+                # them stalled every parallel loop (the run took 2 s longer at 4096^2 on 2 cores)
+                done = 0
+                for unit in units:
+                    z_unit, shade_unit = _read_unit(dem, shadow_src, unit, row0, col0, halo)
+                    c_first = unit[0][1]
+                    for r, c, h, w in unit:
+                        cut = np.s_[:, c - c_first : c - c_first + w + 2 * halo]
+                        shade = None if shade_unit is None else shade_unit[cut]
+                        tm = truth_padded(z_unit[cut], lander, grid, definition, shade, step_deg)
+                        # all bands of a window in one write: no block is compressed twice
+                        bands = np.stack([tm.slope_deg, tm.roughness_m, tm.safe, tm.valid]).astype(np.float32)
+                        dst.write(bands, window=Window(c, r, w, h))
+                        n_valid += int(tm.valid.sum())
+                        n_safe += int(tm.safe.sum())
+                        del tm, bands
+                        release_freed_memory()
+                        done += 1
+                        if progress is not None:
+                            progress(done, len(windows))
+                    del z_unit, shade_unit
             if n_valid == 0:
                 raise InputError(
                     f"{dem.path}: no landing centre has a whole {lander.name!r} footprint of "
@@ -172,6 +184,48 @@ def _truth_file(
         if shadow_src is not None:
             shadow_src.close()
     return TruthSummary(Path(out_path), (height, width), gsd, n_valid, n_safe)
+
+
+Window4 = tuple[int, int, int, int]
+
+
+def _read_units(windows: list[Window4], halo: int) -> list[list[Window4]]:
+    """Tiles grouped into read units: up to :data:`UNIT_TILES` neighbours of one tile row
+    whose padded heights fit :data:`UNIT_BYTES` together. A unit is read in one call, so a
+    product stored in whole lines (a striped GeoTIFF, a PDS image) has each line fetched
+    once per unit, not once per tile (at 4096^2 with one-line strips: 0.3 s instead of
+    0.95 s); memory stays a few tiles, whatever the DEM's width."""
+    units: list[list[Window4]] = []
+    for win in windows:
+        r, c, _, w = win
+        if units:
+            last = units[-1]
+            r0, c0, h0, _ = last[0]
+            span = c + w - c0 + 2 * halo
+            if r0 == r and len(last) < UNIT_TILES and (h0 + 2 * halo) * span * 8 <= UNIT_BYTES:
+                last.append(win)
+                continue
+        units.append([win])
+    return units
+
+
+def _read_unit(
+    dem: DemSource,
+    shadow_src: rasterio.DatasetReader | None,
+    unit: list[Window4],
+    row0: int,
+    col0: int,
+    halo: int,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The padded heights (and shadow mask) of one read unit, its first tile's left halo
+    at column 0."""
+    r, c, h, _ = unit[0]
+    span = unit[-1][1] + unit[-1][3] - c
+    z = read_window(dem, row0 + r, col0 + c, h, span, halo)
+    shade = None
+    if shadow_src is not None:
+        shade = _read_mask(shadow_src, row0 + r, col0 + c, h, span, halo) > 0.5
+    return z, shade
 
 
 def _read_mask(src: rasterio.DatasetReader, row: int, col: int, h: int, w: int, halo: int) -> np.ndarray:

@@ -70,6 +70,31 @@ def test_tiled_equals_whole(tmp_path, definition):
         assert (a.read(4)[10:14, 60:70] == 0).all()
 
 
+def test_read_units_give_each_tile_its_own_window(tmp_path):
+    """A unit of tiles read in one call gives every tile the heights a read of its own padded
+    window gives, bit for bit, edges and no-data included."""
+    from hdabench.loaders.dem import open_dem, read_window
+    from hdabench.loaders.truth_file import UNIT_TILES, _read_unit, _read_units
+    from hdabench.util.windows import tile_windows
+
+    z = example_dem(128, 0.1, seed=5)[:70, :150].copy()
+    z[:5, 140:] = -9999.0
+    dem_path = write_dem(tmp_path / "dem.tif", z, nodata=-9999.0)
+    halo = 6
+    windows = tile_windows(70, 150, 16)
+    units = _read_units(windows, halo)
+    assert [w for u in units for w in u] == windows
+    assert max(len(u) for u in units) == UNIT_TILES and len({w[0] for w in units[0]}) == 1
+    with open_dem(dem_path) as dem:
+        for unit in units:
+            z_unit, shade = _read_unit(dem, None, unit, 0, 0, halo)
+            assert shade is None
+            for r, c, h, w in unit:
+                own = read_window(dem, r, c, h, w, halo)
+                cut = z_unit[:, c - unit[0][1] : c - unit[0][1] + w + 2 * halo]
+                assert np.array_equal(cut, own, equal_nan=True)
+
+
 def test_scale_applied_offset_ignored(tmp_path):
     """LOLA-style int16 DN x scale + radius offset: truth uses DN x scale only."""
     z = example_dem(128, 0.1, seed=6)[:80, :80]
