@@ -4,9 +4,12 @@
 
 The sparse reconstruction (tracking, bundle adjustment) runs once per scene; the dense
 plane sweep then runs for every configuration of the grid below. Prints, per
-configuration, the mean ``recon-v1`` figures (dem_rmse_m, dem_coverage) and the sweep
-time. Objective: the lowest RMSE among the configurations with coverage >= 0.8, else the
-highest coverage.
+configuration, the mean ``recon-v1`` figures (dem_rmse_m, dem_coverage, dem_coverage_lit)
+and the sweep time. Objective: the lowest RMSE among the configurations whose lit coverage
+is within ``COVERAGE_SLACK`` of the grid's best (version 5: issue 27 wants coverage of lit
+cells >= 0.85 on test, where version 4 had 0.866, and RMSE <= 0.15 m). Version 4 chose its
+dense_min_zncc (0.5) and dense_window_cells (9) with the objective "lowest RMSE at coverage
+>= 0.8".
 """
 
 from __future__ import annotations
@@ -24,10 +27,10 @@ from hdabench.harness.evaluate import open_suite
 from hdabench.io.scene_io import read_scene, read_scene_input
 from hdabench.metrics import recon_v1
 
-GRID = {
-    "dense_min_zncc": (0.3, 0.5),
-    "dense_window_cells": (9, 13),
-    "dense_range_m": (3.0,),
+COVERAGE_SLACK = 0.015  # lit coverage a configuration may give up for a lower RMSE
+GRID = {  # version 5's outlier filter (version 4 chose dense_min_zncc 0.5, dense_window_cells 9)
+    "dense_outlier_m": (0.0, 0.3, 0.5, 0.7),
+    "dense_outlier_cells": (7, 11),
 }
 
 
@@ -41,7 +44,7 @@ def main() -> None:
     ids = ref.scene_ids(args.split)[: args.limit]
     base = PosadaConfig()
     combos = [dict(zip(GRID, v, strict=True)) for v in itertools.product(*GRID.values())]
-    rows: dict[int, list[tuple[float, float, float]]] = {i: [] for i in range(len(combos))}
+    rows: dict[int, list[tuple[float, float, float, float]]] = {i: [] for i in range(len(combos))}
     for sid in ids:
         d = ref.folder / "scenes" / sid
         si, sc = read_scene_input(d, with_frames=True), read_scene(d)
@@ -57,18 +60,14 @@ def main() -> None:
             )
             dt = time.perf_counter() - t
             m = recon_v1.score_dem(dem, sc.truth)
-            rows[i].append((m["dem_rmse_m"], m["dem_coverage"], dt))
+            rows[i].append((m["dem_rmse_m"], m["dem_coverage"], m["dem_coverage_lit"], dt))
         print(f"{sid}: done", flush=True)
-    best = None
-    for i, kw in enumerate(combos):
-        a = np.array(rows[i])
-        rmse, cov, dt = np.nanmean(a, axis=0)
-        print(f"{kw}  rmse {rmse:.3f} m  coverage {cov:.3f}  sweep {dt:.2f} s")
-        key = (cov >= 0.8, -rmse if cov >= 0.8 else cov)
-        if best is None or key > best[0]:
-            best = (key, kw)
-    if best is not None:
-        print("best:", best[1])
+    means = [np.nanmean(np.array(rows[i]), axis=0) for i in range(len(combos))]
+    for kw, (rmse, cov, cov_lit, dt) in zip(combos, means, strict=True):
+        print(f"{kw}  rmse {rmse:.3f} m  coverage {cov:.3f}  coverage_lit {cov_lit:.3f}  sweep {dt:.2f} s")
+    top_lit = max(m[2] for m in means)
+    ok = [i for i, m in enumerate(means) if m[2] >= top_lit - COVERAGE_SLACK]
+    print("best:", combos[min(ok, key=lambda i: means[i][0])])
 
 
 if __name__ == "__main__":

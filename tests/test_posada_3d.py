@@ -203,3 +203,22 @@ def test_the_3d_branch_gives_the_same_cloud_on_a_rerun_with_one_ceres_thread(
     assert seen and set(seen) == {1}, f"bundle adjustment threads: {seen}"
     assert np.array_equal(again.points, plane_cloud.points)
     assert np.array_equal(again.centres_refined, plane_cloud.centres_refined)
+
+
+def test_outlier_cells_are_dropped_and_relief_is_kept() -> None:
+    """Version 5's filter: a wrong correlation peak (a 2 x 2 blob 1 m off a tilted plane) is
+    left out; a hill as wide as the window, the plane, and cells next to holes (compared
+    with the prior there) stay; version 4 (``dense_outlier_m=0``) keeps every cell."""
+    from hdabench.baselines.posada.dense import drop_outliers
+
+    r, c = np.mgrid[0:80, 0:90].astype(np.float64)
+    plane = 0.02 * r - 0.01 * c
+    z = plane + 0.4 * np.exp(-(((r - 50) ** 2 + (c - 60) ** 2) / (2 * 6.0**2)))  # a hill, 0.4 m
+    z[20:22, 30:32] += 1.0
+    good = np.ones(z.shape, bool)
+    good[60:70, 10:20] = False  # a hole, its prior the plane
+    kept = drop_outliers(z, good, plane, PosadaConfig())
+    want = good.copy()
+    want[20:22, 30:32] = False  # only the blob goes: the hill, the plane and the hole's rim stay
+    assert np.array_equal(kept, want)
+    assert (drop_outliers(z, good, plane, PosadaConfig(dense_outlier_m=0.0)) == good).all()

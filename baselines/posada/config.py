@@ -94,6 +94,10 @@ class PosadaConfig:
             have this much variance ([0, 1] intensity units), the mean ZNCC reaches this,
             and this many frames (reference included) see it.
         dense_median: a 3 x 3 median over the sweep's cells (removes single-cell spikes).
+        dense_outlier_m, dense_outlier_cells: a cell more than ``dense_outlier_m`` from the
+            median of its ``dense_outlier_cells`` x ``dense_outlier_cells`` neighbourhood
+            (unreconstructed cells taken at the prior) is left out of the DEM; 0 keeps every
+            cell (version 4). Chosen on descent-v1's train split (docs/posada.md).
     """
 
     clahe_clip_limit: float = 2.0
@@ -151,6 +155,8 @@ class PosadaConfig:
     dense_min_zncc: float = 0.5
     dense_min_views: int = 3
     dense_median: bool = True
+    dense_outlier_m: float = 0.5
+    dense_outlier_cells: int = 11
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -214,6 +220,8 @@ class PosadaConfig:
         need(2 <= self.dense_frames <= 100 and 2 <= self.dense_min_views <= self.dense_frames, "dense_frames",
              "in 2..100 and >= dense_min_views >= 2")  # fmt: skip
         need(3 <= self.dense_window_cells <= 51, "dense_window_cells", "in 3..51")
+        need(self.dense_outlier_m >= 0 and 3 <= self.dense_outlier_cells <= 51, "dense_outlier_m",
+             ">= 0 (0: off), with dense_outlier_cells in 3..51")  # fmt: skip
         need(-1 <= self.dense_min_zncc <= 1 and self.dense_min_var >= 0, "dense_min_zncc", "in [-1, 1]")
 
     def to_dict(self) -> dict[str, Any]:

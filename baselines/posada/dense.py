@@ -9,7 +9,10 @@ normalised cross-correlation (ZNCC) of the frames' orthoimages with the referenc
 over a small window. The best height per cell, refined by a parabola through the costs
 around it, is the DEM (Collins 1996, the space-sweep approach; Gallup et al. 2007 for
 sweeping planes at heights rather than depths). Cells whose best correlation is weak
-(shadow, no texture) or that too few frames see are left NaN.
+(shadow, no texture) or that too few frames see are left NaN, and so are cells far from
+the median of their neighbourhood: in version 4 about 1 % of the cells were more than
+0.5 m off and held half of the squared error, most of them at the edges of the
+reconstructed area and of its holes, where the ZNCC window is half outside it.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import math
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from hdabench.baselines.posada.config import PosadaConfig
 from hdabench.baselines.posada.terrain3d import grid_to_map, upsample_cells
@@ -108,11 +112,25 @@ def plane_sweep(
     if cfg.dense_median:
         # spikes (a wrong correlation peak) are single cells: a 3 x 3 median removes them
         z = cv2.medianBlur(np.where(good, z, centre).astype(np.float32), 3).astype(np.float64)
+    good = drop_outliers(z, good, prior, cfg)
     z32 = np.where(good, z, np.nan).astype(np.float32)
     # back to the scene grid: cell values at cell centres, bilinear between them
     dem = upsample_cells(z32, f, shape)
     score = upsample_cells(np.where(good, zncc_best, np.nan).astype(np.float32), f, shape)
     return dem, score
+
+
+def drop_outliers(
+    z: NDArray[np.float64], good: NDArray[np.bool_], prior: NDArray[np.float64], cfg: PosadaConfig
+) -> NDArray[np.bool_]:
+    """``good`` less the cells more than ``dense_outlier_m`` (m) from the median of their
+    ``dense_outlier_cells`` square neighbourhood, cells not ``good`` taken at ``prior`` (a
+    wrong correlation peak is a blob of a few cells; relief as wide as the window stays)."""
+    if cfg.dense_outlier_m <= 0:
+        return good
+    filled = np.where(good, z, prior).astype(np.float32)
+    med = ndimage.median_filter(filled, size=cfg.dense_outlier_cells | 1, mode="nearest")
+    return good & (np.abs(z - med) <= cfg.dense_outlier_m)
 
 
 class _Sweeper:

@@ -19,8 +19,10 @@ from hdabench.util.errors import InputError
 
 # the defaults that differ from the current ones, per selectable version (``--param version=``)
 VERSION_DEFAULTS: dict[str, dict[str, Any]] = {
-    "4": {},
+    "5": {},
+    "4": {"dense_outlier_m": 0.0},
     "3": {
+        "dense_outlier_m": 0.0,
         "slic_work_px": 512,
         "redetect_below": 1.0,
         "ba_iterations": 30,
@@ -177,7 +179,7 @@ class Posada:
     its version in the run record).
     """
 
-    version = "4"
+    version = "5"
 
     def __init__(self, **params: Any) -> None:
         version = str(params.pop("version", type(self).version))
