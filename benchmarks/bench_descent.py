@@ -111,7 +111,8 @@ def frame_against_casts(scene3d, cam, R, t, inc, az, sensor, repeats: int = 5) -
 
 def three_d(scene, n_frames: int) -> None:  # type: ignore[no-untyped-def]
     """posada's 3D branch on the scene (through the method API), version 3 (0.1.1's
-    defaults) and version 4 one after the other: times, stage times and DEM scores."""
+    defaults) and the default version (5: version 4's speed, and its DEM's outlier filter)
+    one after the other: times, stage times and DEM scores."""
     import open3d  # noqa: F401  (imported once here, so neither version's time holds it)
 
     from hdabench.baselines.posada import Posada
@@ -121,15 +122,15 @@ def three_d(scene, n_frames: int) -> None:  # type: ignore[no-untyped-def]
     runs = {}
     for name, method in (
         ("version 3", Posada(version=3, branches="3d")),
-        ("version 4", Posada(branches="3d")),
+        (f"version {Posada().version}", Posada(branches="3d")),
     ):
         t0 = time.perf_counter()
         res = method.run(scene.input)
         runs[name] = (time.perf_counter() - t0, res)
-    t3, t4 = runs["version 3"][0], runs["version 4"][0]
+    (_, (t3, _)), (now, (t4, _)) = runs.items()
     print(f"posada 3D branch, {n_frames} frames (s)")
     print(
-        f"  version 3 {t3:8.2f}   version 4 {t4:8.2f}   ratio {t4 / t3:.2f} "
+        f"  version 3 {t3:8.2f}   {now} {t4:8.2f}   ratio {t4 / t3:.2f} "
         f"(goal <= {goal_ratio:.2f}: 8 s of 14.8 s)"
     )
     for name, (_, res) in runs.items():
