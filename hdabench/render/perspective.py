@@ -160,21 +160,13 @@ def render_radiance(
     normals, albedo = scene.surface(p[:, 0], p[:, 1])
     s = sun_vector(incidence_deg, azimuth_deg)
     shadowed = scene.occluded_rays(shading.shadow_rays(p, normals, SHADOW_EPS_M, s))
-    d_hit = d if idx.size == d.shape[0] else d[idx]
-    # the cosine of emission by numpy's own sum of products, with the view vector -d: (-a) b = -(a b)
-    mu = np.clip(-np.einsum("ij,ij->i", normals, d_hit), 1e-6, None)
-    radiance = np.zeros(d.shape[0])
-    radiance[idx] = shading.lunar_lambert_shade(normals, d, idx, s, mu, shadowed, albedo)
-    shadow = np.zeros(d.shape[0], bool)
-    shadow[idx] = shadowed
-    rng_m = np.full(d.shape[0], np.nan)
-    rng_m[idx] = dist[idx]
+    radiance, shadow, rng_m = shading.finish_frame(normals, d, idx, s, shadowed, albedo, dist)
     shape = (cam.height, cam.width)
     return Frame(
-        radiance_if=radiance.reshape(shape).astype(np.float32),
+        radiance_if=radiance.reshape(shape),
         shadow=shadow.reshape(shape),
         missed=~hit.reshape(shape),
-        range_m=rng_m.reshape(shape).astype(np.float32),
+        range_m=rng_m.reshape(shape),
     )
 
 

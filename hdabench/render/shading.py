@@ -12,8 +12,9 @@ temporary arrays of a million rows (issue 27).
 * :func:`hit_points`: ``origin + dir * t`` of the rays that hit;
 * :func:`grid_surface`: one height grid's bilinear normals (renormalised) and albedo at
   the hits it holds (``perspective.TerrainScene.surface``);
-* :func:`lunar_lambert_shade`: the lunar-Lambert I/F of the lit hits (McEwen 1991;
-  ``photometry.lunar_lambert``), black where the shadow ray hit terrain.
+* :func:`finish_frame`: the lunar-Lambert I/F of the lit hits (McEwen 1991;
+  ``photometry.lunar_lambert``), black where the shadow ray hit terrain, and the frame's
+  shadow and range layers, written straight into the frame's arrays.
 """
 
 from __future__ import annotations
@@ -138,30 +139,43 @@ def grid_surface(
 
 
 @njit(cache=True, parallel=True)
-def _shade(normals, dirs, idx, s, mu, shadowed, albedo, out):  # type: ignore[no-untyped-def]
+def _finish(normals, dirs, idx, s, shadowed, albedo, dist, rad, shadow, rng):  # type: ignore[no-untyped-def]
+    for k in prange(rad.size):
+        rad[k] = 0.0
+        shadow[k] = False
+        rng[k] = np.nan
     for i in prange(idx.size):
-        if shadowed[i]:
-            out[i] = 0.0
-            continue
         k = idx[i]
+        rng[k] = np.float32(dist[k])
+        if shadowed[i]:
+            shadow[k] = True
+            continue
+        # mu: numpy's einsum("ij,ij->i") of three products sums them as (0 + 2) + 1; (-a) b = -(a b)
+        dot = (normals[i, 0] * dirs[k, 0] + normals[i, 2] * dirs[k, 2]) + normals[i, 1] * dirs[k, 1]
+        mu = max(-dot, 1e-6)
         mu0 = max((normals[i, 0] * s[0] + normals[i, 1] * s[1]) + normals[i, 2] * s[2], 0.0)
         cos_g = ((-dirs[k, 0]) * s[0] + (-dirs[k, 1]) * s[1]) + (-dirs[k, 2]) * s[2]
         a = math.acos(min(max(cos_g, -1.0), 1.0)) * _DEG
         lw = ((1.0 - 0.019 * a) + 0.242e-3 * (a * a)) - 1.46e-6 * math.pow(a, 3.0)
-        out[i] = albedo[i] * ((2.0 * lw) * mu0 / (mu0 + mu[i]) + (1.0 - lw) * mu0)
+        rad[k] = np.float32(albedo[i] * ((2.0 * lw) * mu0 / (mu0 + mu) + (1.0 - lw) * mu0))
 
 
-def lunar_lambert_shade(
+def finish_frame(
     normals: NDArray[np.float64],
     dirs: NDArray[np.float64],
     idx: NDArray[np.int64],
     sun: NDArray[np.float64],
-    mu: NDArray[np.float64],
     shadowed: NDArray[np.bool_],
     albedo: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """Lunar-Lambert I/F of the hits (``photometry.lunar_lambert`` with this ray's phase angle
-    and the clipped ``mu`` given), 0 where ``shadowed``; ``dirs[idx]`` are the hits' rays."""
-    out = np.empty(idx.size, np.float64)
-    _shade(normals, dirs, idx, np.asarray(sun, np.float64), mu, shadowed, albedo, out)
-    return out
+    dist: NDArray[np.float64],
+) -> tuple[NDArray[np.float32], NDArray[np.bool_], NDArray[np.float32]]:
+    """The frame's pixels (flat, one per ray): the lunar-Lambert I/F of the hits
+    (``photometry.lunar_lambert`` with each ray's phase angle and emission cosine, clipped at
+    1e-6), 0 where ``shadowed`` or missed; whether a hit is shadowed; its range (m, NaN where
+    missed). ``dirs[idx]`` are the hits' rays, ``dist`` every ray's range."""
+    n = dirs.shape[0]
+    rad = np.empty(n, np.float32)
+    shadow = np.empty(n, np.bool_)
+    rng = np.empty(n, np.float32)
+    _finish(normals, dirs, idx, np.asarray(sun, np.float64), shadowed, albedo, dist, rad, shadow, rng)
+    return rad, shadow, rng
