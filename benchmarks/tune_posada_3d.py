@@ -30,7 +30,7 @@ from hdabench.metrics import recon_v1
 COVERAGE_SLACK = 0.015  # lit coverage a configuration may give up for a lower RMSE
 GRID = {  # version 5's outlier filter (version 4 chose dense_min_zncc 0.5, dense_window_cells 9)
     "dense_outlier_m": (0.0, 0.3, 0.5, 0.7),
-    "dense_outlier_cells": (7, 11),
+    "dense_outlier_cells": (7, 11, 15),
 }
 
 

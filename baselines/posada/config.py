@@ -156,7 +156,7 @@ class PosadaConfig:
     dense_min_views: int = 3
     dense_median: bool = True
     dense_outlier_m: float = 0.5
-    dense_outlier_cells: int = 11
+    dense_outlier_cells: int = 15
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
