@@ -6,9 +6,9 @@ The DEM is opened through :mod:`hdabench.loaders.dem`, the same path ``ingest`` 
 never read whole: it is cut into tiles of ``tile`` x ``tile`` landing centres
 (:func:`hdabench.util.windows.tile_windows`), each with a halo of the footprint radius
 (no-data beyond the raster edge; a few neighbouring tiles are read in one call), its truth
-computed in memory and written into a tiled GeoTIFF on the same grid and CRS. With ``bbox`` only that region is processed and the
-output covers it. The output is written to a temporary file and renamed into place, so a
-failed run leaves no partial output.
+computed in memory and written into a tiled GeoTIFF on the same grid and CRS. With ``bbox``
+only that region is processed and the output covers it. The output is written to a
+temporary file and renamed into place, so a failed run leaves no partial output.
 """
 
 from __future__ import annotations
