@@ -112,7 +112,7 @@ def frame_against_casts(scene3d, cam, R, t, inc, az, sensor, repeats: int = 5) -
 def three_d(scene, n_frames: int) -> None:  # type: ignore[no-untyped-def]
     """posada's 3D branch on the scene (through the method API), version 3 (0.1.1's
     defaults) and the default version (5: version 4's speed, and its DEM's outlier filter)
-    one after the other: times, stage times and DEM scores."""
+    interleaved, the faster of two runs each: times, stage times and DEM scores."""
     import open3d  # noqa: F401  (imported once here, so neither version's time holds it)
 
     from hdabench.baselines.posada import Posada
@@ -120,17 +120,19 @@ def three_d(scene, n_frames: int) -> None:  # type: ignore[no-untyped-def]
 
     goal_ratio = 8.0 / 14.8  # issue 27: <= 8 s at 50 frames, from 14.8 s
     runs = {}
-    for name, method in (
-        ("version 3", Posada(version=3, branches="3d")),
-        (f"version {Posada().version}", Posada(branches="3d")),
-    ):
-        t0 = time.perf_counter()
-        res = method.run(scene.input)
-        runs[name] = (time.perf_counter() - t0, res)
-    (_, (t3, _)), (now, (t4, _)) = runs.items()
-    print(f"posada 3D branch, {n_frames} frames (s)")
+    now = Posada(branches="3d")
+    methods = (("version 3", Posada(version=3, branches="3d")), (f"version {now.version}", now))
+    for _ in range(2):  # interleaved, the faster of two runs each: this machine drifts by 30 %
+        for name, method in methods:
+            t0 = time.perf_counter()
+            res = method.run(scene.input)
+            dt = time.perf_counter() - t0
+            if name not in runs or dt < runs[name][0]:
+                runs[name] = (dt, res)
+    (_, (t3, _)), (name_now, (t4, _)) = runs.items()
+    print(f"posada 3D branch, {n_frames} frames (s; the faster of two interleaved runs each)")
     print(
-        f"  version 3 {t3:8.2f}   {now} {t4:8.2f}   ratio {t4 / t3:.2f} "
+        f"  version 3 {t3:8.2f}   {name_now} {t4:8.2f}   ratio {t4 / t3:.2f} "
         f"(goal <= {goal_ratio:.2f}: 8 s of 14.8 s)"
     )
     for name, (_, res) in runs.items():
