@@ -26,7 +26,7 @@ from hdabench.render.camera import PinholeCamera, look_at
 
 GSD = 0.1
 X0, Y0 = 152_000.0, -86_000.0  # the DEM's upper-left corner in the map projection (m)
-SUITE_RMSE_M = 0.166  # the 3D branch's dem_rmse_m on its own suite (bench_descent, 50 frames)
+SUITE_RMSE_M = 0.127  # version 5's dem_rmse_m on its own suite (bench_descent, 50 frames; version 4: 0.166)
 
 
 def _march(z, albedo, cam, R, t, sun):  # type: ignore[no-untyped-def]
