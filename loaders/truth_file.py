@@ -46,7 +46,8 @@ from hdabench.util.windows import tile_windows
 
 BANDS = ("slope_deg", "roughness_m", "safe", "valid")
 # output codecs: zstd (level 1) with horizontal differencing (predictor 2, on the float32 words:
-# lossless) writes 15 % more than deflate's floating-point predictor, 5x faster (issue 27);
+# lossless): 15 % larger than with the floating-point predictor, half its time (0.49 s against
+# 0.97 s for the four bands of a 4096^2 truth; issue 27);
 # deflate is what 0.1 wrote, for readers whose GDAL predates zstd (2.3); none is fastest, 3x larger
 COMPRESSION: dict[str, dict[str, object]] = {
     "zstd": {"compress": "zstd", "zstd_level": 1, "predictor": 2},

@@ -95,6 +95,26 @@ def test_read_units_give_each_tile_its_own_window(tmp_path):
                 assert np.array_equal(cut, own, equal_nan=True)
 
 
+def test_a_shadow_mask_in_tiles_is_the_whole_mask(tmp_path):
+    """``--shadow``: read unit by unit with the DEM, the mask makes the same centres unsafe as
+    one tile over the whole DEM, and only near the shadow (nova-c treats shadow as a hazard)."""
+    cols = np.arange(150, dtype=np.float32)
+    dem = write_dem(tmp_path / "dem.tif", np.tile(0.01 * cols, (110, 1)))  # a 0.1 deg plane: safe
+    shade = np.zeros((110, 150), np.float32)
+    shade[50:60, 100:112] = 1.0
+    mask = write_dem(tmp_path / "shadow.tif", shade)
+    lander = get_lander("nova-c")
+    for name, tile, sp in (("tiled", 32, mask), ("whole", 4096, mask), ("lit", 32, None)):
+        truth_file(dem, tmp_path / f"{name}.tif", lander, "plane", shadow_path=sp, tile=tile)
+    with rasterio.open(tmp_path / "tiled.tif") as a, rasterio.open(tmp_path / "whole.tif") as b:
+        safe, whole = a.read(3), b.read(3)
+    with rasterio.open(tmp_path / "lit.tif") as c:
+        lit = c.read(3)
+    assert np.array_equal(safe, whole)
+    assert lit[20:90, 20:130].all() and not safe[55, 106]  # the shadow, not the plane, is unsafe
+    assert safe[20:90, 20:70].all()  # far from it, every valid centre stays safe
+
+
 def test_scale_applied_offset_ignored(tmp_path):
     """LOLA-style int16 DN x scale + radius offset: truth uses DN x scale only."""
     z = example_dem(128, 0.1, seed=6)[:80, :80]
