@@ -84,7 +84,10 @@ case "$what" in
     echo "setup: ruff check"; .venv/bin/ruff check .
     echo "setup: mypy"; .venv/bin/mypy
     set +e
-    .venv/bin/python -m pytest -q --durations=15  # the slowest tests, for keeping the suite near 10 min
+    # two pytest workers (pytest-xdist; HDABENCH_TEST_WORKERS changes it): most tests are one
+    # single-threaded process or wait on one, so on 2 cores the suite takes 7.7 min against 12.3
+    # in one worker; --durations lists the slowest tests, for keeping it under 10 min
+    .venv/bin/python -m pytest -q -n "${HDABENCH_TEST_WORKERS:-2}" --dist worksteal --durations=15
     rc=$?
     set -e
     if [ "$rc" = "5" ]; then echo "setup: pytest collected no tests: the test setup is broken" >&2; exit 1; fi

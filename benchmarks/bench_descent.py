@@ -81,10 +81,10 @@ def frame_against_casts(scene3d, cam, R, t, inc, az, sensor, repeats: int = 5) -
     origin = -np.asarray(R, np.float64).T @ np.asarray(t, np.float64)
     d, rays = shading.ray_directions(cam.width, cam.height, cam.cx, cam.cy, cam.fx, cam.fy, R, origin)
     fr = perspective.render_radiance(scene3d, cam, R, t, inc, az)
-    hit = np.flatnonzero(~fr.missed.ravel())
-    p = shading.hit_points(origin, d, fr.range_m.ravel().astype(np.float64), hit)
-    normals, _ = scene3d.surface(p[:, 0], p[:, 1])
-    sun_rays = shading.shadow_rays(p, normals, perspective.SHADOW_EPS_M, sun_vector(inc, az))
+    dist = scene3d.cast_rays(rays)
+    sun_rays = shading.shade_hits(
+        origin, d, dist, cam.width, scene3d.shading_grids, perspective.SHADOW_EPS_M, sun_vector(inc, az)
+    )[1]
     calls = {
         "0.1 NumPy shading": lambda: render_reference.render_radiance(scene3d, cam, R, t, inc, az),
         "numba shading": lambda: perspective.render_radiance(scene3d, cam, R, t, inc, az),

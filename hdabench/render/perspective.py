@@ -75,7 +75,10 @@ class TerrainScene:
         import open3d as o3d  # heavy: imported only where rendering happens
 
         self.grids = grids
-        self.normals = [surface_normals(g.dem_m, g.gsd_m) for g in grids]
+        self.shading_grids = shading.PackedGrids.pack(
+            [(g.x0_m, g.y0_m, g.gsd_m, surface_normals(g.dem_m, g.gsd_m), g.albedo) for g in grids]
+        )
+        self.normals = [self.shading_grids.view(k) for k in range(len(grids))]
         self._scene = o3d.t.geometry.RaycastingScene()
         for k, g in enumerate(grids):
             rows, cols = g.dem_m.shape
@@ -114,20 +117,6 @@ class TerrainScene:
         """:meth:`occluded` of (n, 6) float32 rays."""
         return np.asarray(self._scene.test_occlusions(as_tensor(rays), nthreads=0).numpy(), np.bool_)
 
-    def surface(
-        self, x: NDArray[np.float64], y: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Unit normals (n, 3) and albedo (n,) at map points, from the finest grid holding each
-        (bilinear, renormalised; (0, 0, 1) and 0 where no grid holds the point)."""
-        x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)  # strided views are fine
-        n = np.zeros((x.size, 3))
-        n[:, 2] = 1.0
-        alb = np.zeros(x.size)
-        todo = np.ones(x.size, bool)
-        for g, normals in zip(self.grids, self.normals, strict=False):
-            shading.grid_surface(x, y, (g.x0_m, g.y0_m, g.gsd_m, normals, np.asarray(g.albedo)), todo, n, alb)
-        return n, alb
-
 
 @dataclass(frozen=True, eq=False)
 class Frame:
@@ -154,18 +143,16 @@ def render_radiance(
     origin = -np.asarray(R, np.float64).T @ np.asarray(t, dtype=np.float64)
     d, rays = shading.ray_directions(cam.width, cam.height, cam.cx, cam.cy, cam.fx, cam.fy, R, origin)
     dist = scene.cast_rays(rays)
-    hit = np.isfinite(dist)
-    idx = np.flatnonzero(hit)
-    p = shading.hit_points(origin, d, dist, idx)
-    normals, albedo = scene.surface(p[:, 0], p[:, 1])
     s = sun_vector(incidence_deg, azimuth_deg)
-    shadowed = scene.occluded_rays(shading.shadow_rays(p, normals, SHADOW_EPS_M, s))
-    radiance, shadow, rng_m = shading.finish_frame(normals, d, idx, s, shadowed, albedo, dist)
+    slot, sun_rays, radiance, shadow, rng_m = shading.shade_hits(
+        origin, d, dist, cam.width, scene.shading_grids, SHADOW_EPS_M, s
+    )
+    shading.cast_shadows(slot, scene.occluded_rays(sun_rays), radiance, shadow)
     shape = (cam.height, cam.width)
     return Frame(
         radiance_if=radiance.reshape(shape),
         shadow=shadow.reshape(shape),
-        missed=~hit.reshape(shape),
+        missed=(slot < 0).reshape(shape),
         range_m=rng_m.reshape(shape),
     )
 
