@@ -136,3 +136,14 @@ def test_numba_shading_gives_the_numpy_renderer_bits() -> None:
         assert 0.05 < b.shadow.mean() < 0.5 and (b.radiance_if > 0).mean() > 0.5
     R, t = look_at([30.0, -40.0, 25.0], [0.0, 0.0, 0.0])
     assert 0.1 < render_radiance(scene, cam, R, t, 80.0, 135.0).missed.mean() < 0.3  # sky seen too
+
+
+def test_an_albedo_of_another_shape_than_its_dem_is_refused() -> None:
+    """The kernels index a grid's albedo with its DEM's cells: a mismatch is one clear error."""
+    from hdabench.util.errors import HdabenchError
+
+    z = np.zeros((8, 8))
+    fine = HeightGrid(z, np.ones((8, 8)), 0.0, 0.0, 1.0)
+    coarse = HeightGrid(z, np.ones((8, 7)), 0.0, 0.0, 2.0)
+    with pytest.raises(HdabenchError, match=r"height grid 1: albedo \(8, 7\), DEM \(8, 8\)"):
+        TerrainScene([fine, coarse])

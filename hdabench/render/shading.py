@@ -28,6 +28,8 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
+from hdabench.util.errors import HdabenchError
+
 _DEG = 180.0 / math.pi  # numpy's rad2deg factor
 
 
@@ -113,6 +115,9 @@ class PackedGrids:
         cls, grids: list[tuple[float, float, float, NDArray[np.floating], NDArray[np.floating]]]
     ) -> PackedGrids:
         """From ``(x0_m, y0_m, gsd_m, normals (rows, cols, 3), albedo (rows, cols))`` per grid."""
+        for k, (*_, n, a) in enumerate(grids):
+            if np.shape(n) != (*np.shape(a), 3) or np.ndim(a) != 2:
+                raise HdabenchError(f"height grid {k}: albedo {np.shape(a)}, DEM {np.shape(n)[:2]}")
         sizes = [int(a.size) for *_, a in grids]
         offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         return cls(
