@@ -16,7 +16,9 @@ temporary arrays of a million rows (issue 27).
 
 Doing the surface and the I/F in one pass, before the shadow cast, keeps no per-hit normal
 or albedo array (64 bytes a pixel written and read again): 96 -> 85 ms of per-pixel work at
-1024^2, against 272 ms of ray casts, in one interleaved run (``bench_descent.py``).
+1024^2, against 272 ms of ray casts (a one-off comparison with the five-pass kernels of
+ee225a3, 21 interleaved runs in one process; ``bench_descent.py`` prints the frame's ratio
+to its casts, where this change is within the 2-core machine's noise).
 """
 
 from __future__ import annotations
