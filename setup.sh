@@ -86,7 +86,8 @@ case "$what" in
     set +e
     # two pytest workers (pytest-xdist; HDABENCH_TEST_WORKERS changes it): most tests are one
     # single-threaded process or wait on one, so on 2 cores the suite takes 7.7 min against 12.3
-    # in one worker; --durations lists the slowest tests, for keeping it under 10 min
+    # in one worker with numba's caches warm (10.7 min in a fresh clone, which compiles every
+    # kernel first); --durations lists the slowest tests, for keeping it under 10 min
     .venv/bin/python -m pytest -q -n "${HDABENCH_TEST_WORKERS:-2}" --dist worksteal --durations=15
     rc=$?
     set -e
