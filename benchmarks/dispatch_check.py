@@ -97,7 +97,7 @@ def main() -> int:
     if args.descent:
         jobs.append((
             "synth-moon-descent-v1",
-            ', _override={"size": 256, "frames": 2, "frame_px": 256, "replicates": 1, '
+            ', **{"size": 256, "frames": 2, "frame_px": 256, "replicates": 1, '
             '"sun_elevations_deg": (10.0,), "classes": MOON_CLASSES[1:3]}',
         ))  # fmt: skip
     differs = False

@@ -30,12 +30,13 @@ from numpy.typing import NDArray
 from rasterio.warp import Resampling, reproject, transform, transform_bounds
 from rasterio.windows import Window, from_bounds
 from scipy.interpolate import RegularGridInterpolator
-from scipy.ndimage import gaussian_filter, map_coordinates
+from scipy.ndimage import map_coordinates
 
 from hdabench.loaders.grid import Grid, Region, TileSpec, full_region, ground_spacing, map_xy
 from hdabench.loaders.product import read_physical
 from hdabench.model.crs import geographic_crs
 from hdabench.util.errors import InputError
+from hdabench.util.fixedfilters import gaussian_filter
 from hdabench.util.windows import tile_windows
 
 MARGIN_POSTS = 2  # source posts read beyond a tile for resampling

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from hdabench.io.colmap_text import read_cameras, read_images
 from hdabench.model.scene import DescentFrame
+from hdabench.util import fixedla
 from hdabench.util.errors import InputError
 from hdabench.util.hashing import sha256_file
 
@@ -107,7 +108,7 @@ def frames_seeing(seq: Sequence, x: float, y: float, z: float) -> int:
     """How many frames see the map point (x, y, z) in front of the camera and inside the frame."""
     n = 0
     for f in seq.frames:
-        pc = f.R @ np.array([x, y, z]) + f.t
+        pc = fixedla.matvec(f.R, (x, y, z)) + f.t  # fixedla: no BLAS, the same answer on every CPU
         if pc[2] <= 0:
             continue
         u = f.K[0, 0] * pc[0] / pc[2] + f.K[0, 2]

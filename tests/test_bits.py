@@ -1,10 +1,13 @@
-"""The same suite is the same bits on every CPU (issue 21).
+"""The same suite is the same bits on every CPU (issues 21 and 35).
 
 * :mod:`hdabench.util.fixedmath` gives numpy's baseline bits (its loops with every CPU dispatch
   switched off) whatever this CPU dispatches to;
-* the generator, renderer and truth call no numpy transcendental function and no BLAS
-  product on arrays (those dispatch on the CPU: AVX-512 kernels and SVML, OpenBLAS core
-  types), read from their source;
+* :mod:`hdabench.util.fixedla` gives the bits of OpenBLAS's Haswell kernels (which made the
+  published suites) without BLAS;
+* the generator, renderer, truth and ingest's augmentation call no inexact numpy ufunc, no
+  ``**`` and no BLAS or LAPACK on arrays (those dispatch on the CPU: AVX-512 kernels and
+  SVML, OpenBLAS core types): an AST scan of their source (:mod:`bits_scan`), which works
+  on any CPU;
 * golden per-layer hashes of one small scene (the pixels and feature tables, not the file
   bytes, so a GDAL version that compresses otherwise is not taken for a CPU): a CPU, a
   numpy or a libm that changes a scene's bits fails here, naming the layers.
@@ -15,11 +18,11 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
 
+import bits_scan
 import numpy as np
 import pytest
 
@@ -69,33 +72,177 @@ def test_fixedmath_gives_numpys_baseline_bits():
     assert not differ, f"fixedmath differs from numpy's baseline loops in {differ}"
 
 
-GENERATOR = [
-    *sorted((ROOT / "hdabench" / "synth").glob("*.py")),
-    *sorted((ROOT / "hdabench" / "render").glob("*.py")),
-    *(ROOT / "hdabench" / "truth" / f for f in ("compute.py", "footprint.py", "kernels.py")),
-    ROOT / "loaders" / "ingest_scenes.py",
+GEOM = """
+import hashlib
+import numpy as np
+x = np.random.default_rng(5).uniform(1e-3, 60, 50_000)
+for e in (3.0, -2.0, 1.5, -3.0):
+    for dt in (np.float64, np.float32):
+        print("power", e, dt.__name__, hashlib.sha256((x.astype(dt) ** dt(e)).tobytes()).hexdigest())
+for a, b in ((0.5, 300.0), (1.0, 1000.0), (0.137, 42.5)):
+    print("geomspace", a, b, hashlib.sha256(np.geomspace(a, b, 2048).tobytes()).hexdigest())
+"""
+
+
+def test_fixedmath_powers_and_geomspace_give_numpys_baseline_bits():
+    import numpy._core._multiarray_umath as um
+
+    features = " ".join(f for f in um.__cpu_dispatch__ if um.__cpu_features__.get(f))
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": features}
+    want = subprocess.run([sys.executable, "-c", GEOM], env=env, capture_output=True, text=True, check=True)
+    x = np.random.default_rng(5).uniform(1e-3, 60, 50_000)
+    got = []
+    for e in (3.0, -2.0, 1.5, -3.0):
+        for dt in (np.float64, np.float32):
+            out = fm.power(x.astype(dt), dt(e))
+            got.append(f"power {e} {dt.__name__} {hashlib.sha256(out.tobytes()).hexdigest()}")
+    for a, b in ((0.5, 300.0), (1.0, 1000.0), (0.137, 42.5)):
+        got.append(f"geomspace {a} {b} {hashlib.sha256(fm.geomspace(a, b, 2048).tobytes()).hexdigest()}")
+    assert got == want.stdout.splitlines()
+
+
+def test_the_path_of_a_suites_bits_calls_nothing_that_dispatches_on_the_cpu():
+    """The AST scan of :mod:`bits_scan` over the generator, renderer, truth and ingest's
+    augmentation: no ``**`` or inexact numpy ufunc on arrays (those go through fixedmath),
+    no BLAS or LAPACK (small linear algebra goes through fixedla). The scan, not a machine
+    with AVX-512, is what protects the bits on a CPU without it."""
+    found, used = bits_scan.scan()
+    assert not found, "CPU-dispatched arithmetic on the path of a suite's bits:\n" + "\n".join(
+        map(str, found)
+    )
+    stale = sorted(set(bits_scan.ALLOWED) - used)
+    assert not stale, f"allowlist entries that match nothing any more (remove them): {stale}"
+    assert len(bits_scan.path_files()) >= 30, "the scan lost the files of the path"
+
+
+# the two causes of issue 35 as 0.1.1's code had them, and what else the scan must catch
+CAUGHT = {
+    "return fraction * 10**TRASK_LOG10_C * d**-2.0": "**",
+    "solve[k, t] = np.linalg.inv(a)": "np.linalg",
+    "ok = abs(np.linalg.det(a)) < 1e-9": "np.linalg",
+    "grid = np.geomspace(d_min, d_max, 2048)": "np.geomspace",
+    "return R, -R @ c": "@",
+    "c = -self.R.T @ self.t": "@",
+    "y = np.tanh(x) + np.expm1(x) + np.log1p(x)": "np.tanh",
+    "y = np.atan2(a, b)": "np.atan2",
+    "y = np.pow(a, b)": "np.pow",
+    "y = np.dot(a, b)": "np.dot",
+    "y = a.dot(b)": ".dot",
+    "y = np.matmul(a, b)": "np.matmul",
+    "y = np.tensordot(a, b, 1)": "np.tensordot",
+    "y = numpy.exp(a)": "np.exp",
+    "a **= 1.5": "**=",
+    "from numpy.linalg import inv": "numpy.linalg",
+    "from numpy import sin": "sin",
+    "y = np.einsum('ij,jk', a, b, optimize=True)": "einsum",
+    "y = scipy.linalg.solve(a, b)": "scipy.linalg",
+    "from scipy.ndimage import gaussian_filter": "gaussian_filter",
+    "y = scipy.ndimage.gaussian_filter(a, 2.0)": "gaussian_filter",
+}
+NOT_CAUGHT = [
+    "y = a ** 2 + b ** 0.5 - c ** -1",
+    "y = 2.0 ** 10",
+    "y = math.cos(x) ** 1.5",
+    "y = float(g) ** 3",
+    "y = np.sqrt(a) * np.hypot(a, b) / np.maximum(a, 1.0)",
+    "y = fm.power(d, -2.0)",
+    "y = np.einsum('ij,ij->i', a, b)",
+    "y = fixedla.matvec(R, c)",
+    "y = fixedfilters.gaussian_filter(a, 2.0)",
+    '"""np.linalg.inv(a) and a ** 1.5 in a docstring"""',
+    "y = a  # np.exp(a) @ b",
 ]
-DISPATCHED = re.compile(
-    r"\bnp\.(exp|exp2|expm1|log|log2|log10|log1p|power|float_power|sin|cos|tan|arcsin|arccos|arctan|arctan2"
-    r"|sinh|cosh|tanh|cbrt)\("
-)
 
 
-def test_the_generator_calls_nothing_that_dispatches_on_the_cpu():
-    """Scalars go through ``math``, arrays through :mod:`hdabench.util.fixedmath`; a new
-    ``np.sin(array)`` in the generator would make its bits CPU-dependent again. (Products of
-    3-vectors over images go through ``dot3`` / ``rows_times``, not BLAS; the few 3 x 3
-    matrix products left, poses and the pad layout, are checked by dispatch_check with
-    OpenBLAS's core types.)"""
-    found = []
-    for path in GENERATOR:
-        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            code = line.split("#", 1)[0]
-            if code.strip().startswith(('"', "'")) or '"""' in code:
-                continue
-            if DISPATCHED.search(code):
-                found.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
-    assert not found, "CPU-dispatched numpy calls in the generator:\n" + "\n".join(found)
+@pytest.mark.parametrize("code", sorted(CAUGHT))
+def test_the_scan_catches(code):
+    found, _ = bits_scan.scan_source(
+        "example.py", "import numpy\nimport numpy as np\nimport scipy.linalg\n" + code
+    )
+    assert found, f"the scan missed {code!r}"
+    assert CAUGHT[code].lstrip(".") in f"{found[0].what} {found[0].source}".replace("numpy.", "np."), found
+
+
+@pytest.mark.parametrize("code", NOT_CAUGHT)
+def test_the_scan_lets_exact_and_scalar_arithmetic_pass(code):
+    found, _ = bits_scan.scan_source("example.py", "import math\nimport numpy as np\n" + code)
+    assert not found, f"the scan flagged {code!r}: {found}"
+
+
+def test_the_inexact_list_comes_from_numpys_dispatch_information():
+    names = bits_scan.inexact_names()
+    # the functions issue 35 found differing on an AVX-512 CPU, and their numpy 2 aliases
+    for name in (
+        "power",
+        "pow",
+        "exp",
+        "log",
+        "arctan2",
+        "atan2",
+        "tanh",
+        "expm1",
+        "log1p",
+        "sin",
+        "cos",
+        "log10",
+    ):
+        assert name in names, name
+    for name in ("sqrt", "add", "multiply", "divide", "maximum", "floor", "hypot", "square", "reciprocal"):
+        assert name not in names, name
+    # every dispatched ufunc is either reviewed as exact or treated as inexact
+    flagged = {getattr(np, n).__name__ for n in names if isinstance(getattr(np, n), np.ufunc)}
+    assert bits_scan.dispatched_ufuncs() - bits_scan.EXACT <= flagged
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_the_exponents_the_scan_allows_are_exact_ufuncs(dtype):
+    x = np.random.default_rng(3).uniform(1e-3, 50, 10_000).astype(dtype)
+    exact = {2: np.square(x), 0.5: np.sqrt(x), -1: np.reciprocal(x), 1: +x, 0: np.ones_like(x)}
+    for e in bits_scan.EXACT_EXPONENTS:
+        assert np.array_equal(x**e, exact[int(e) if e != 0.5 else 0.5]), e
+
+
+EXACT_CHECK = """
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, {tests!r})
+import bits_scan
+rng = np.random.default_rng(11)
+for dt in (np.float64, np.float32):
+    a = rng.uniform(-50, 50, 20_003).astype(dt)
+    b = rng.uniform(0.5, 50, 20_003).astype(dt)
+    for name in sorted(bits_scan.dispatched_ufuncs() & bits_scan.EXACT):
+        f = getattr(np, name)
+        args = (a, b)[: f.nin] if name != "ldexp" else (a, np.arange(20_003) % 7)
+        try:
+            out = f(*args)
+        except TypeError:
+            continue
+        outs = out if isinstance(out, tuple) else (out,)
+        print(dt.__name__, name, hashlib.sha256(b"".join(np.asarray(o).tobytes() for o in outs)).hexdigest())
+    for red in ("add", "maximum", "minimum"):
+        for m in (a[:20_000].reshape(-1, 4), a, a[:20_000].reshape(-1, 1000)):
+            r = getattr(np, red).reduce(m, axis=-1)
+            print(dt.__name__, red + ".reduce", m.shape, hashlib.sha256(r.tobytes()).hexdigest())
+"""
+
+
+def test_the_ufuncs_reviewed_as_exact_give_the_same_bits_with_the_dispatch_off():
+    """What the scan lets pass must not depend on the CPU: every dispatched ufunc of
+    :data:`bits_scan.EXACT` gives the same bits with numpy's dispatch switched off (on this
+    CPU: on an AVX-512 one this checks the AVX-512 loops)."""
+    import numpy._core._multiarray_umath as um
+
+    features = " ".join(f for f in um.__cpu_dispatch__ if um.__cpu_features__.get(f))
+    code = EXACT_CHECK.format(tests=str(ROOT / "tests"))
+    on = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": features}
+    off = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout
+    assert len(on.splitlines()) > 40
+    differ = [a.rsplit(" ", 1)[0] for a, b in zip(on.splitlines(), off.splitlines(), strict=True) if a != b]
+    assert not differ, f"ufuncs reviewed as exact differ with numpy's dispatch off: {differ}"
 
 
 # sha256 of the pixels of each layer (C order, native dtype) and of the feature tables

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.render.camera import PinholeCamera, check_rotation
+from hdabench.util import fixedla
 from hdabench.util.errors import InputError
 
 
@@ -50,7 +51,7 @@ def rotation_to_quaternion(R: NDArray[np.floating]) -> NDArray[np.float64]:
         s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
         q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
     qa = np.array(q)
-    qa /= np.linalg.norm(qa)
+    qa /= fixedla.norm(qa)  # fixedla: no BLAS, the same bits on every CPU
     return -qa if qa[0] < 0 else qa
 
 
@@ -145,7 +146,7 @@ def read_images(path: str | Path) -> list[ImagePose]:
             or t.shape != (3,)
         ):
             raise InputError(f"{where}: bad image line {line!r}")
-        norm = float(np.linalg.norm(q))
+        norm = fixedla.norm(q)
         if abs(norm - 1.0) > 1e-3:
             raise InputError(f"{where}: quaternion norm {norm:.6g} is not 1: not a rotation")
         R = check_rotation(quaternion_to_rotation(q / norm), where)

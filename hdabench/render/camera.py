@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.render.sensor import Sensor
+from hdabench.util import fixedla
 from hdabench.util.errors import InputError, did_you_mean
 from hdabench.util.tomlfile import builtin_profiles
 
@@ -140,16 +141,16 @@ def look_at(
     """
     c = np.asarray(centre, dtype=np.float64)
     z = np.asarray(target, dtype=np.float64) - c
-    if not np.linalg.norm(z) > 0:
+    if not fixedla.norm3(z) > 0:
         raise InputError("camera centre and target coincide")
-    z /= np.linalg.norm(z)
+    z /= fixedla.norm3(z)  # fixedla: products in a fixed order, no BLAS (the same bits on every CPU)
     x = np.cross(z, np.asarray(up, dtype=np.float64))
-    if np.linalg.norm(x) < 1e-9:
+    if fixedla.norm3(x) < 1e-9:
         raise InputError("camera 'up' direction is parallel to the viewing direction")
-    x /= np.linalg.norm(x)
+    x /= fixedla.norm3(x)
     y = np.cross(z, x)
     R = np.stack([x, y, z])
-    return R, -R @ c
+    return R, -fixedla.matvec(R, c)
 
 
 def project(
@@ -189,8 +190,8 @@ def rays_through(
     d[..., 1] = (np.asarray(v, dtype=np.float64) - cam.cy) / cam.fy
     d[..., 2] = 1.0
     d = rows_times(d, Rm)  # rows of R are the camera axes in world coordinates: world dir = R.T @ d
-    d /= np.linalg.norm(d, axis=-1, keepdims=True)
-    return -Rm.T @ np.asarray(t, dtype=np.float64), d
+    d /= row_norms(d)
+    return -fixedla.tmatvec(Rm, t), d
 
 
 def rows_times(v: NDArray[np.floating], M: NDArray[np.floating]) -> NDArray[np.float64]:
@@ -201,14 +202,21 @@ def rows_times(v: NDArray[np.floating], M: NDArray[np.floating]) -> NDArray[np.f
     return np.asarray(v[..., 0:1] * M[0] + v[..., 1:2] * M[1] + v[..., 2:3] * M[2], np.float64)
 
 
+def row_norms(v: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Euclidean norms over the last axis (keeping it, length 1): what ``np.linalg.norm(v,
+    axis=-1, keepdims=True)`` computes (``sqrt`` of an ``add.reduce`` of the squares), written
+    out so that no ``np.linalg`` call sits on the path of a suite's bits."""
+    v = np.asarray(v, np.float64)
+    return np.asarray(np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=True)), np.float64)
+
+
 def check_rotation(R: NDArray[np.floating], where: str) -> NDArray[np.float64]:
     """``R`` as float64 if it is a proper rotation matrix (orthonormal, det +1), else a clear error."""
     m = np.asarray(R, dtype=np.float64)
     if m.shape != (3, 3) or not np.isfinite(m).all():
         raise InputError(f"{where}: rotation must be a finite 3x3 matrix")
-    err = float(np.abs(m @ m.T - np.eye(3)).max())
-    if err > 1e-6 or np.linalg.det(m) < 0:
-        raise InputError(
-            f"{where}: not a rotation matrix (|R R^T - I| = {err:.2g}, det = {np.linalg.det(m):.3g})"
-        )
+    err = float(np.abs(fixedla.matmul3(m, m.T) - np.eye(3)).max())
+    det = fixedla.det3(m)
+    if err > 1e-6 or det < 0:
+        raise InputError(f"{where}: not a rotation matrix (|R R^T - I| = {err:.2g}, det = {det:.3g})")
     return m

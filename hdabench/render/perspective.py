@@ -26,6 +26,7 @@ from hdabench.render import shading
 from hdabench.render.camera import PinholeCamera
 from hdabench.render.photometry import sun_vector, surface_normals
 from hdabench.render.sensor import Sensor, expose
+from hdabench.util import fixedla
 from hdabench.util.errors import HdabenchError
 
 PERSPECTIVE_VERSION = "perspective-1"
@@ -140,7 +141,7 @@ def render_radiance(
 
     The per-pixel work between and after the two ray casts runs in :mod:`.shading` (the
     same bits as the NumPy expressions it replaced)."""
-    origin = -np.asarray(R, np.float64).T @ np.asarray(t, dtype=np.float64)
+    origin = -fixedla.tmatvec(R, t)  # fixedla: no BLAS, the same bits on every CPU
     d, rays = shading.ray_directions(cam.width, cam.height, cam.cx, cam.cy, cam.fx, cam.fy, R, origin)
     dist = scene.cast_rays(rays)
     s = sun_vector(incidence_deg, azimuth_deg)

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.render.hapke import HapkeParams, hapke_if
+from hdabench.util import fixedmath as fm
 from hdabench.util.errors import InputError
 
 PHOTOMETRY = ("lunar-lambert", "lambert", "lommel-seeliger", "hapke")
@@ -58,7 +59,7 @@ def surface_normals(dem_m: NDArray[np.floating], gsd_m: float) -> NDArray[np.flo
     dz_drow, dz_dcol = np.gradient(np.asarray(dem_m, dtype=np.float64), gsd_m)
     # rows grow southwards: dz/dnorth = -dz/drow
     n = np.stack([-dz_dcol, dz_drow, np.ones_like(dz_dcol)], axis=-1)
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+    return n / np.sqrt(np.add.reduce(n * n, axis=-1, keepdims=True))  # np.linalg.norm's own sum
 
 
 def reflectance(
@@ -101,5 +102,6 @@ def lunar_lambert(
     """Lunar-Lambert I/F (McEwen 1991) from the cosines of incidence ``mu0`` (clipped at 0) and
     emission ``mu`` on the facet, and the phase angle (deg; a scalar or one per pixel)."""
     a = np.asarray(phase_deg, dtype=np.float64)
-    lw = 1.0 - 0.019 * a + 0.242e-3 * a**2 - 1.46e-6 * a**3 if a.ndim else mcewen_l(float(a))
+    # fixedmath: an array's a**3 would be numpy's CPU-dispatched power
+    lw = 1.0 - 0.019 * a + 0.242e-3 * a**2 - 1.46e-6 * fm.power(a, 3.0) if a.ndim else mcewen_l(float(a))
     return np.asarray(np.asarray(albedo) * (2.0 * lw * mu0 / (mu0 + mu) + (1.0 - lw) * mu0), dtype=np.float64)

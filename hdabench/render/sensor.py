@@ -25,9 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import convolve, gaussian_filter
+from scipy.ndimage import convolve
 
 from hdabench.util.errors import InputError
+from hdabench.util.fixedfilters import gaussian_filter
 from hdabench.util.plain import plain_numbers
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.render.camera import look_at
+from hdabench.util import fixedla
 from hdabench.util.errors import InputError
 
 
@@ -65,7 +66,7 @@ class Pose:
     @property
     def centre(self) -> NDArray[np.float64]:
         """Camera centre in the map frame (m)."""
-        return -self.R.T @ self.t
+        return -fixedla.tmatvec(self.R, self.t)  # fixedla: no BLAS, the same bits on every CPU
 
 
 def glide_poses(
@@ -91,9 +92,9 @@ def glide_poses(
 
 
 def _axis_angle(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
-    k = axis / np.linalg.norm(axis)
+    k = axis / fixedla.norm3(axis)
     kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+    return np.eye(3) + math.sin(angle) * kx + fixedla.matmul3((1 - math.cos(angle)) * kx, kx)
 
 
 def navigation_estimate(poses: list[Pose], approach: GlideApproach, rng: np.random.Generator) -> list[Pose]:
@@ -102,8 +103,8 @@ def navigation_estimate(poses: list[Pose], approach: GlideApproach, rng: np.rand
     for p in poses:
         c = p.centre + rng.normal(0.0, approach.nav_position_sigma_m, 3)
         rot = rng.normal(0.0, math.radians(approach.nav_attitude_sigma_deg), 3)  # small-angle vector
-        ang = float(np.linalg.norm(rot))
+        ang = fixedla.norm3(rot)
         dR = _axis_angle(rot, ang) if ang > 0 else np.eye(3)
-        R = dR @ p.R
-        out.append(Pose(R, -R @ c, p.time_s))
+        R = fixedla.matmul3(dR, p.R)
+        out.append(Pose(R, -fixedla.matvec(R, c), p.time_s))
     return out

@@ -46,10 +46,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import gaussian_filter
 
 from hdabench.util import fixedmath as fm
 from hdabench.util.errors import InputError
+from hdabench.util.fixedfilters import gaussian_filter
 from hdabench.util.plain import plain_numbers
 
 NPF_MOON = (
@@ -120,7 +120,7 @@ def npf_cumulative(
 def equilibrium_cumulative(d_m: NDArray[np.floating] | float, fraction: float = 1.0) -> NDArray[np.float64]:
     """Small-crater equilibrium N(>=D) per m^2 (Trask 1966) times ``fraction``."""
     d = np.asarray(d_m, dtype=np.float64)
-    return fraction * 10**TRASK_LOG10_C * d**-2.0
+    return fraction * 10**TRASK_LOG10_C * fm.power(d, -2.0)  # fixedmath: the same bits on every CPU
 
 
 @dataclass(frozen=True)
@@ -185,7 +185,7 @@ def sample_diameters(
     """
     if not 0 < d_min < d_max:
         raise InputError(f"need 0 < d_min < d_max, got {d_min}, {d_max}")
-    grid = np.geomspace(d_min, d_max, 2048)
+    grid = fm.geomspace(d_min, d_max, 2048)
     n_grid = np.asarray(cum(grid), dtype=np.float64)
     expected = area_m2 * (n_grid[0] - n_grid[-1])
     count = rng.poisson(max(expected, 0.0))

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.ndimage import distance_transform_edt, gaussian_filter, map_coordinates
+from scipy.ndimage import distance_transform_edt, map_coordinates
 
 from hdabench.model.scene import DescentFrame, FramePose, Scene, SceneInput
 from hdabench.render.camera import PinholeCamera, frame_camera, get_camera, rays_through
@@ -27,6 +27,7 @@ from hdabench.synth.albedo import albedo_map
 from hdabench.synth.scene_gen import SceneSpec, generate_scene_albedo
 from hdabench.synth.terrain import generate_terrain
 from hdabench.util.errors import InputError
+from hdabench.util.fixedfilters import gaussian_filter
 
 BLEND_M = 20.0  # width of the band where the outer terrain is pulled onto the landing area
 DETAIL_M = 1.0  # ... and where the landing area's small-scale relief at its edge fades out

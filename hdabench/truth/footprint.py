@@ -23,6 +23,7 @@ from itertools import combinations
 import numpy as np
 from numpy.typing import NDArray
 
+from hdabench.util import fixedla
 from hdabench.util import fixedmath as fm
 from hdabench.util.errors import InputError
 
@@ -112,10 +113,10 @@ def pad_layout(footprint_radius_px: float, pad_radius_px: float, n_pads: int, st
             pts = offsets[k, list(tri)]
             # h_i = h0 + gx * dx_i + gy * dy_i  ->  A @ (h0, gx, gy) = h
             a = np.column_stack([np.ones(3), pts[:, 1], pts[:, 0]]).astype(np.float64)
-            if abs(np.linalg.det(a)) < 1e-9:
+            if abs(fixedla.det3(a)) < 1e-9:  # integer entries: the determinant is exact
                 carries[k, t] = False  # collinear pads on this grid carry nothing
                 continue
-            solve[k, t] = np.linalg.inv(a)
+            solve[k, t] = fixedla.inv3(a)  # fixed order, no LAPACK: the same bits on every CPU
     # plane height at pad m: (1, dx_m, dy_m) @ solve[k, t]
     design = np.concatenate([np.ones((n_orient, n_pads, 1)), offsets[..., ::-1].astype(np.float64)], axis=2)
     at_pads = np.einsum("kmi,ktij->ktmj", design, solve)

@@ -27,6 +27,8 @@ from collections.abc import Callable
 from typing import Any
 
 import numba
+import numpy as np
+from numpy.typing import NDArray
 
 _UNARY = ["float32(float32)", "float64(float64)"]  # numpy takes the first loop that fits
 _BINARY = ["float32(float32, float32)", "float64(float64, float64)"]
@@ -104,3 +106,19 @@ def log(x: float) -> float:
 def arctan2(y: float, x: float) -> float:
     """Arc tangent of y / x in the quadrant of (x, y) (radians)."""
     return math.atan2(y, x)
+
+
+def geomspace(start: float, stop: float, num: int) -> NDArray[np.float64]:
+    """``np.geomspace(start, stop, num)`` for positive float scalars, with its logarithms and
+    powers through this module: numpy's own steps (log10 of the ends, ``linspace`` between
+    them, 10 to those powers, the ends set exactly), so numpy's baseline bits on every CPU."""
+    a, b = float(start), float(stop)
+    if not (a > 0 and b > 0):
+        raise ValueError(f"geomspace needs positive ends, got {start}, {stop}")
+    y = np.linspace(math.log10(a), math.log10(b), num)
+    out = np.asarray(power(np.float64(10.0), y), dtype=np.float64)
+    if num > 0:
+        out[0] = a
+        if num > 1:
+            out[-1] = b
+    return out
