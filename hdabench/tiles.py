@@ -5,6 +5,10 @@ from __future__ import annotations
 
 import warnings
 
+from hdabench.datasets.tile_layers import clip_features as clip_features
+from hdabench.datasets.tile_scene import FORMAT as FORMAT
+from hdabench.datasets.tile_scene import ROWS_VERSION as ROWS_VERSION
+from hdabench.datasets.tiles import FORMATS as FORMATS
 from hdabench.datasets.tiles import (
     HAZARD_CLASSES,
     LAYERS,

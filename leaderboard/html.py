@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from hdabench.datasets.verify import check_scene_json, check_suite_meta
+from hdabench.leaderboard.stats import N_BOOT as N_BOOT  # 0.1's home of the name
 from hdabench.leaderboard.stats import bootstrap_ci
 from hdabench.leaderboard.tables import (
     INFO_HEAD,

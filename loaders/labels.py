@@ -23,6 +23,11 @@ import pvl.decoder
 
 from hdabench.loaders.label_meta import LabelMeta
 from hdabench.loaders.label_values import finite, group, metres, number, pair, text
+from hdabench.loaders.pds3_layout import PDS3_SAMPLE_TYPES as PDS3_SAMPLE_TYPES  # 0.1's home of these names
+from hdabench.loaders.pds3_layout import check_pds3_layout as check_pds3_layout
+from hdabench.loaders.pds3_layout import pds3_image_location as pds3_image_location
+from hdabench.loaders.pds4 import PDS4_NS as PDS4_NS  # 0.1's home of these names
+from hdabench.loaders.pds4 import parse_pds4 as parse_pds4
 from hdabench.util.errors import InputError
 
 

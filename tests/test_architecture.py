@@ -45,7 +45,38 @@ FLOORS: list[tuple[str, ...]] = [
     ("leaderboard",),
     ("cli",),
 ]
-DEPRECATED = {"hdabench.scene", "hdabench.method", "hdabench.sites", "hdabench.tiles"}
+DEPRECATED = {
+    "hdabench.atomic",
+    "hdabench.cluster",
+    "hdabench.colmap_text",
+    "hdabench.crs",
+    "hdabench.demo",
+    "hdabench.errors",
+    "hdabench.evaluate",
+    "hdabench.fitting",
+    "hdabench.fixedmath",
+    "hdabench.interrupts",
+    "hdabench.landers",
+    "hdabench.leaderboard.render",
+    "hdabench.lidar_cast",
+    "hdabench.loaders.ingest_tiles",
+    "hdabench.loaders.tiling",
+    "hdabench.memory",
+    "hdabench.method",
+    "hdabench.paths",
+    "hdabench.procs",
+    "hdabench.registry",
+    "hdabench.scene",
+    "hdabench.scene_io",
+    "hdabench.show",
+    "hdabench.sites",
+    "hdabench.suites",
+    "hdabench.sweep",
+    "hdabench.tiles",
+    "hdabench.tomlfile",
+    "hdabench.verify",
+    "hdabench.workpool",
+}
 MAX_LINES = 400
 MAX_FUNCTION_LINES = 80
 NUMBA = ("njit", "jit", "vectorize", "guvectorize", "stencil")

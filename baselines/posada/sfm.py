@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.baselines.posada.bundle import Pose, Track, bundle_adjust
+from hdabench.baselines.posada.bundle import align_to_navigation as align_to_navigation  # 0.1's home
 from hdabench.baselines.posada.config import PosadaConfig
 from hdabench.model.scene import DescentFrame
 

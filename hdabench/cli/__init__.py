@@ -34,8 +34,10 @@ from hdabench.cli import (
     truth,
     verify,
 )
+from hdabench.cli.common import BODY_HELP as BODY_HELP  # 0.1's hdabench.cli had these names
 from hdabench.cli.common import Parser
 from hdabench.util import interrupts
+from hdabench.util.constants import BODY_NAMES as BODY_NAMES
 from hdabench.util.errors import HdabenchError
 
 COMMANDS: dict[str, ModuleType] = {

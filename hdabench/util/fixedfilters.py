@@ -11,6 +11,8 @@ does, so it gives scipy's bits as an AVX2 machine computes them.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import correlate1d
@@ -30,7 +32,7 @@ def gaussian_kernel1d(sigma: float, radius: int) -> NDArray[np.float64]:
 
 def gaussian_filter(
     image: ArrayLike, sigma: float, mode: str = "reflect", cval: float = 0.0, truncate: float = 4.0
-) -> NDArray[np.floating]:
+) -> NDArray[Any]:
     """``scipy.ndimage.gaussian_filter(image, sigma, mode=mode, cval=cval, truncate=truncate)``
     for one scalar ``sigma`` (px) and order 0: the output has the input's dtype; a sigma of
     at most 1e-15 returns a copy, as scipy does."""
