@@ -27,6 +27,7 @@ import urllib.request
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 from urllib.parse import urlparse
 
 import hdabench
@@ -97,9 +98,14 @@ def load_recipe(path: str | Path, mirror: str | None = None) -> list[RecipeItem]
             raise InputError(f"{where}: sha256 must be 64 hex digits")
         if isinstance(size, bool) or not isinstance(size, int) or size < 0:
             raise InputError(f"{where}: size must be a non-negative integer (bytes)")
-        name = it.get("name") or Path(urlparse(url).path).name
-        if not name or "/" in name or name in (".", ".."):
-            raise InputError(f'{where}: cannot derive a file name; give name = "..."')
+        name = it.get("name")
+        if name is not None and (
+            not isinstance(name, str) or "/" in name or "\\" in name or name in (".", "..") or "\0" in name
+        ):
+            raise InputError(f"{where}: name {name!r} must be a plain file name, without a directory")
+        name = name or Path(urlparse(url).path).name
+        if not name or name in (".", ".."):
+            raise InputError(f'{where}: cannot derive a file name from the URL; give name = "..."')
         out.append(RecipeItem(url, sha.lower(), size, name))
     return out
 
@@ -139,16 +145,7 @@ def fetch_item(
         with resp:
             if have and resp.status != 206:  # server ignored Range: start over
                 have, status = 0, "downloaded"
-            with open(part, "ab" if have else "wb") as f:
-                while True:
-                    block = resp.read(CHUNK)
-                    if not block:
-                        break
-                    f.write(block)
-                    if progress:
-                        progress(len(block))
-                f.flush()
-                os.fsync(f.fileno())
+            _copy_at_most(resp, part, have, item, progress)
     got = part.stat().st_size
     if got != item.size:
         raise InputError(
@@ -162,6 +159,32 @@ def fetch_item(
         )
     os.replace(part, final)
     return status
+
+
+def _copy_at_most(
+    resp: Any, part: Path, have: int, item: RecipeItem, progress: Callable[[int], None] | None
+) -> None:
+    """Append the response body to ``part`` (or start it, when ``have`` is 0), reading at most
+    one byte past the recipe's size: a server that sends more (a stream without
+    Content-Length) never fills the disk, and a ``.part`` larger than the size is never kept."""
+    limit = item.size - have + 1
+    with open(part, "ab" if have else "wb") as f:
+        while limit > 0:
+            block = resp.read(min(CHUNK, limit))
+            if not block:
+                break
+            f.write(block)
+            limit -= len(block)
+            if progress:
+                progress(len(block))
+        f.flush()
+        os.fsync(f.fileno())
+    if part.stat().st_size > item.size:
+        part.unlink()
+        raise InputError(
+            f"{item.url}: the server sent more than the recipe's {item.size} bytes; "
+            "not kept (wrong URL or recipe?)"
+        )
 
 
 def fetch(

@@ -128,7 +128,23 @@ def _nan(p: Path, sid: str) -> str:
 
 def _shape(p: Path, sid: str) -> str:
     _write_tif(p / sid / "safety.tif", np.ones((10, 12), np.float32))
-    return "shape (10, 12)"
+    return "is 10 x 12 px"
+
+
+def _huge_png(p: Path, sid: str) -> str:
+    """A PNG whose header says 40000 x 40000 px (what a 1.5 MB file of zeros can hold): refused
+    from its header, before OpenCV would decode 1.6 GB (or refuse with a traceback)."""
+    import struct
+    import zlib
+
+    (p / sid / "safety.tif").unlink()
+    ihdr = struct.pack(">IIBBBBB", 40000, 40000, 8, 0, 0, 0, 0)
+    chunk = lambda kind, data: (struct.pack(">I", len(data)) + kind + data  # noqa: E731
+                                + struct.pack(">I", zlib.crc32(kind + data)))  # fmt: skip
+    idat = zlib.compress(b"\0" * (40001 * 16))
+    (p / sid / "safety.png").write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat)
+                                         + chunk(b"IEND", b""))  # fmt: skip
+    return "is 40000 x 40000 px, the scene's grid is 384 x 384"
 
 
 def _range(p: Path, sid: str) -> str:
@@ -156,7 +172,7 @@ def _extra(p: Path, sid: str) -> str:
     return "not in split"
 
 
-@pytest.mark.parametrize("fault", [_nan, _shape, _range, _off_grid, _header, _missing, _extra])
+@pytest.mark.parametrize("fault", [_nan, _shape, _huge_png, _range, _off_grid, _header, _missing, _extra])
 def test_every_validation_error_names_the_scene_and_the_file(
     eval_suite: Path, saved: tuple[Path, Path], tmp_path: Path, fault
 ) -> None:  # type: ignore[no-untyped-def]

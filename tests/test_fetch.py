@@ -156,3 +156,50 @@ def test_builtin_recipe_fetched_from_a_mirror(server, tmp_path, capsys):
     assert main(["list", "recipes"]) == 0 and "isis3-testdata" in capsys.readouterr().out
     assert main(["fetch", "isis3-testdat", "--out", str(out)]) == 2
     assert "did you mean 'isis3-testdata'" in capsys.readouterr().err
+
+
+class _Endless(BaseHTTPRequestHandler):
+    """A mirror that streams without Content-Length and never stops (bounded: 64 MiB)."""
+
+    sent: ClassVar[list[int]] = []
+
+    def do_GET(self):
+        self.send_response(200)
+        self.end_headers()
+        n = 0
+        try:
+            while n < 64 << 20:
+                self.wfile.write(PAYLOAD[:65536])
+                n += 65536
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+        self.sent.append(n)
+
+    def log_message(self, *args):
+        pass
+
+
+def test_a_stream_longer_than_the_recipe_says_stops_at_its_size(tmp_path):
+    httpd = ThreadingHTTPServer(("127.0.0.1", 0), _Endless)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    try:
+        base = f"http://127.0.0.1:{httpd.server_address[1]}"
+        r = tmp_path / "recipe.toml"
+        r.write_text(f'[[product]]\nurl = "{base}/big.img"\nsha256 = "{"0" * 64}"\nsize = 300000\n')
+        out = tmp_path / "out"
+        with pytest.raises(InputError, match=r"more than the recipe's 300000 bytes"):
+            fetch(r, out, log=lambda m: None)
+        assert not (out / "big.img.part").exists() and not (out / "big.img").exists()
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+
+
+def test_a_name_with_a_directory_is_refused_as_such(tmp_path, server):
+    r = tmp_path / "recipe.toml"
+    r.write_text(
+        f'[[product]]\nurl = "{server}/data/other.bin"\nsha256 = "{hashlib.sha256(b"hello").hexdigest()}"\n'
+        'size = 5\nname = "../../evil.bin"\n'
+    )
+    with pytest.raises(InputError, match=r"must be a plain file name, without a directory"):
+        load_recipe(r)

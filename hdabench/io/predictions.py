@@ -124,8 +124,34 @@ def scene_folders(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.is_dir() and not p.name.startswith("."))
 
 
-def _read_map(path: Path, what: str) -> NDArray[np.float32]:
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def png_shape(path: Path) -> tuple[int, int]:
+    """(rows, cols) of a PNG from its IHDR chunk (the first 24 bytes), without decoding it."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(24)
+    except OSError as err:
+        raise PredictionError(f"{path}: cannot read ({err.strerror})") from None
+    if len(head) < 24 or head[:8] != _PNG_SIGNATURE or head[12:16] != b"IHDR":
+        raise PredictionError(f"{path}: not a readable PNG (no PNG header)")
+    return int.from_bytes(head[20:24], "big"), int.from_bytes(head[16:20], "big")
+
+
+def _check_shape(path: Path, what: str, got: tuple[int, int], shape: tuple[int, int] | None) -> None:
+    if shape is not None and got != tuple(shape):
+        raise PredictionError(
+            f"{path}: the {what} is {got[0]} x {got[1]} px, the scene's grid is {shape[0]} x {shape[1]} "
+            "(rows x cols); not decoded"
+        )
+
+
+def _read_map(path: Path, what: str, shape: tuple[int, int] | None = None) -> NDArray[np.float32]:
+    """A map of ``shape`` (rows, cols) from a PNG or GeoTIFF; the size is read from the header
+    and checked before the pixels are decoded, so an oversized file is refused at once."""
     if path.suffix.lower() == ".png":
+        _check_shape(path, what, png_shape(path), shape)
         arr = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
         if arr is None:
             raise PredictionError(f"{path}: not a readable PNG")
@@ -138,6 +164,7 @@ def _read_map(path: Path, what: str) -> NDArray[np.float32]:
                 with rasterio.open(path) as src:
                     if src.count != 1:
                         raise PredictionError(f"{path}: the {what} must have one band, got {src.count}")
+                    _check_shape(path, what, (src.height, src.width), shape)
                     arr = src.read(1)
         except RasterioIOError as err:
             raise PredictionError(f"{path}: not a readable GeoTIFF ({err})") from None
@@ -200,9 +227,12 @@ def read_prediction(folder: Path, scene: str, shape: tuple[int, int]) -> ScenePr
     safety_path = _one_of(d, "safety", scene)
     if safety_path is None:
         raise PredictionError(f"scene {scene}: {d}: no safety.tif or safety.png (or failed.txt)")
-    safety = _read_map(safety_path, "safety map")
-    dem_path = _one_of(d, "dem", scene)
-    dem = _read_map(dem_path, "DEM") if dem_path is not None else None
+    try:
+        safety = _read_map(safety_path, "safety map", shape)
+        dem_path = _one_of(d, "dem", scene)
+        dem = _read_map(dem_path, "DEM", shape) if dem_path is not None else None
+    except PredictionError as err:
+        raise PredictionError(f"scene {scene}: {err}") from None
     sites = _read_sites(d / "sites.csv")
     try:
         det = validate_detection(Detection(safety=safety, sites=tuple(sites), dem=dem), shape)
