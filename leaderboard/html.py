@@ -214,7 +214,9 @@ def _breakdowns(g: list[Row]) -> str:
     if not meta or not any(t is not None for t in tables.values()):
         return "<p>No per-scene breakdown: the suite folder or the runs' scenes.csv are not here.</p>"
     parts = []
-    terrains = sorted({str(s.get("terrain", "?")) for s in meta.values()})
+    # only the classes that have a scene in the runs' split: a class with none would be a column of nan
+    in_split = {str(s) for t in tables.values() if t is not None for s in t["scene"]}
+    terrains = sorted({str(v.get("terrain", "?")) for k, v in meta.items() if k in in_split})
     for metric in ("p_safe_top1", "false_safe_rate"):
         rows = []
         for r in done:
@@ -225,7 +227,7 @@ def _breakdowns(g: list[Row]) -> str:
             vals = [t[t["terrain"] == k][metric].mean() for k in terrains]
             rows.append(
                 f"<tr><td>{html.escape(str(r['method']))} ({html.escape(Path(r.path).name)})</td>"
-                + "".join(f"<td data-v='{v!r}'>{v:.3f}</td>" for v in vals)
+                + "".join(f"<td data-v='{v!r}'>{v:.3f}</td>" if np.isfinite(v) else "<td>–</td>" for v in vals)
                 + "</tr>"
             )
         parts.append(f"<h4>{metric} per terrain class</h4><table class='sortable'><thead><tr><th>run</th>")

@@ -256,6 +256,8 @@ def _metrics_of(g: list[Row]) -> list[hda_v1.MetricDef]:
 
 
 def _label(d: hda_v1.MetricDef) -> str:
+    if not d.ranked:
+        return f"{d.name} (±)"  # signed: neither higher nor lower is better
     return f"{d.name} {'↑' if d.higher_is_better else '↓'}"
 
 

@@ -17,8 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hdabench.datasets.catalog import get_suite
+from hdabench.datasets.split_defs import DrawnSuiteDef
 from hdabench.leaderboard.stats import bootstrap_ci
 from hdabench.leaderboard.tables import Row, changed_params, is_partial
+from hdabench.util.errors import InputError
 
 CELL_METRICS = ("p_safe_top1", "false_safe_rate")
 
@@ -44,6 +47,20 @@ def _scene_values(path: str, name: str) -> list[float]:
     if name not in t or "status" not in t:
         return []
     return [float(v) for v in t.loc[t["status"] == "ok", name]]
+
+
+def held_out(suite: str, split: str) -> bool:
+    """Whether ``split`` of the catalog suite ``suite`` holds draws out of train and val (its
+    definition's ``held_out``; synth-moon-v2's test-ood-* splits): such a split is never
+    in-distribution, whatever suite the method was fitted on. Suites outside the catalog
+    (ingested ones) and splits without a definition hold nothing out."""
+    try:
+        d = get_suite(suite)
+    except InputError:
+        return False
+    if not isinstance(d, DrawnSuiteDef):
+        return False
+    return any(s.name == split and bool(s.held_out) for s in d.splits)
 
 
 def _column(r: Row) -> str:
@@ -74,7 +91,8 @@ def transfer_table(rows: list[Row]) -> tuple[list[str], dict[str, dict[str, Cell
         values = {m: float(r.get(m, float("nan"))) for m in CELL_METRICS}
         intervals = {m: bootstrap_ci(_scene_values(r.path, m)) for m in CELL_METRICS}
         fit = run.fitted_suite()
-        same = fit.get("sha256") == run.suite.sha256
+        # in-distribution: the suite it was fitted on, on a split that holds nothing out
+        same = fit.get("sha256") == run.suite.sha256 and not held_out(run.suite.name, str(r.get("split", "")))
         away, seen = first.get(col, (True, str(run.finished or "")))
         first[col] = (away and not same, seen)
         table.setdefault(_row_label(r, fit), {})[col] = Cell(values, intervals, same, r.path)
@@ -121,7 +139,8 @@ def render_transfer_html(rows: list[Row]) -> str:
     return (
         "<h2 id='transfer'>Transfer: fitted methods on the suites they were scored on</h2>"
         "<p class='note'>p_safe_top1 and false-safe rate (FSR), each with a 95 % bootstrap interval over "
-        "scenes; the column of the suite the method was fitted on is marked in-distribution.</p>"
+        "scenes; a split of the suite the method was fitted on is marked in-distribution unless it "
+        "holds draws out (synth-moon-v2's test-ood-*).</p>"
         f"<table class='transfer'><thead><tr><th>method, fitted on</th>{head}</tr></thead>"
         f"<tbody>{''.join(body)}</tbody></table>"
     )

@@ -45,12 +45,14 @@ VERSION = "hda-v1"
 
 @dataclass(frozen=True)
 class MetricDef:
-    """A metric's name, direction and worst value (what a failed scene gets)."""
+    """A metric's name, direction and worst value (what a failed scene gets); ``ranked`` False
+    for a figure that is reported but has no better direction (a signed offset)."""
 
     name: str
     higher_is_better: bool
     worst: float
     unit: str = ""
+    ranked: bool = True
 
 
 METRICS = (

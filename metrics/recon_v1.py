@@ -37,7 +37,7 @@ METRICS = (
     MetricDef("dem_p95_abs_m", False, float("nan"), "m"),
     MetricDef("dem_coverage", True, 0.0),
     MetricDef("dem_coverage_lit", True, 0.0),
-    MetricDef("dem_offset_m", False, float("nan"), "m"),
+    MetricDef("dem_offset_m", False, float("nan"), "m", ranked=False),  # signed: no better direction
 )
 METRIC_NAMES = tuple(m.name for m in METRICS)
 

@@ -211,3 +211,13 @@ def test_the_model_card_says_what_a_fitted_run_was_trained_on() -> None:
     assert "384 tiles" in card and "1000 samples from 24 scenes" in card and '"gamma"' in card
     assert model_card(SimpleNamespace(model=None, fitted_on=None)) == ""
     assert "no augmentation" in model_card(SimpleNamespace(model={"report": {}}, fitted_on={"name": "a"}))
+
+
+def test_a_signed_offset_is_shown_with_no_direction() -> None:
+    """(issue 35) ``dem_offset_m`` is a signed offset: lower is not better."""
+    from hdabench.leaderboard.tables import _label
+    from hdabench.metrics import recon_v1
+
+    defs = {d.name: d for d in recon_v1.METRICS}
+    assert _label(defs["dem_offset_m"]) == "dem_offset_m (±)"
+    assert _label(defs["dem_rmse_m"]) == "dem_rmse_m ↓" and _label(defs["dem_coverage"]) == "dem_coverage ↑"

@@ -91,3 +91,27 @@ def test_the_page_works_in_chromium(page_file: Path) -> None:
     files = [h for h in hrefs if not h.startswith("#")]
     assert files and all((page_file.parent / h).is_file() for h in files), files
     assert "partial runs" in text and "scenes are few" in text and "reproduce:" in text
+
+
+def test_a_terrain_class_with_no_scene_in_the_split_has_no_column(eval_suite: Path, tmp_path: Path) -> None:
+    """(issue 35) v2's test split has no fresh-ejecta scene: its column was all ``nan``."""
+    import json
+
+    import pandas as pd
+
+    results = tmp_path / "results"
+    evaluate("random", str(eval_suite), "test", out=results, log=lambda s: None)
+    meta = {s["id"]: s for s in json.loads((eval_suite / "suite.json").read_text())["scenes"]}
+    table = results / "synth-moon-v1" / "random" / "default" / "scenes.csv"
+    t = pd.read_csv(table, dtype={"scene": str})
+    terrains = sorted({meta[s]["terrain"] for s in t["scene"]})
+    assert len(terrains) == 2
+    kept, gone = terrains
+    t[[meta[s]["terrain"] == kept for s in t["scene"]]].to_csv(table, index=False)  # as if the split had one
+    out = tmp_path / "page.html"
+    assert main(["leaderboard", str(results), "--format", "html", "--out", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    section = text[text.index("per terrain class") :]
+    section = section[: section.index("</table>")]
+    assert f"<th>{kept}</th>" in section and f"<th>{gone}</th>" not in section
+    assert "nan" not in section

@@ -225,3 +225,13 @@ def test_the_transfer_view_groups_by_the_suite_fitted_on(
     md = render(rows, "md")
     assert "### Transfer" in md and "spy.Spy (fitted on synth-moon-v1)" in md
     assert "id='transfer'" in render(rows, "html", tmp_path / "lb.html")
+
+
+def test_a_held_out_split_is_never_in_distribution() -> None:
+    """(issue 35) learned fitted on v2 [train] was "(in-distribution)" on test-ood-sun."""
+    from hdabench.leaderboard.transfer import held_out
+
+    assert held_out("synth-moon-v2", "test-ood-sun") and held_out("synth-moon-v2", "test-ood-terrain")
+    assert held_out("synth-moon-v2", "test-ood-sensor")
+    assert not held_out("synth-moon-v2", "test") and not held_out("synth-moon-v2", "val")
+    assert not held_out("synth-moon-v1", "test") and not held_out("my-ingested-site", "all")

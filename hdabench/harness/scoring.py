@@ -177,10 +177,10 @@ def summary(table: pd.DataFrame, rec: Any, n: int) -> dict[str, Any]:
     names = [rec.metrics["version"], *(rec.metrics.get("groups") or {})]
     groups = [GROUPS[g] for g in names if g in GROUPS]
     metrics: dict[str, float] = {}
-    higher: dict[str, bool] = {}
+    higher: dict[str, bool | None] = {}  # None: reported, not ranked (a signed offset)
     for g in groups:
         metrics.update(g.aggregate(records))
-        higher.update({m.name: m.higher_is_better for m in g.metrics})
+        higher.update({m.name: m.higher_is_better if m.ranked else None for m in g.metrics})
     return {
         "method": rec.method.name,
         "method_version": rec.method.version,
@@ -211,7 +211,8 @@ def format_summary(summary: dict[str, Any]) -> str:
     for g in groups:
         for m in GROUPS[g].metrics if g in GROUPS else ():
             v = summary[m.name]
-            lines.append(f"{m.name:<18} {v:>9.4f}  {'higher' if m.higher_is_better else 'lower'}")
+            better = ("higher" if m.higher_is_better else "lower") if m.ranked else "signed, not ranked"
+            lines.append(f"{m.name:<18} {v:>9.4f}  {better}")
     lines.append(f"{'time_per_scene_s':<18} {summary['time_per_scene_s']:>9.4f}  lower")
     lines.append(f"{'time_per_mpx_s':<18} {summary['time_per_mpx_s']:>9.4f}  lower")
     return "\n".join(lines)
