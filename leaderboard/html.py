@@ -202,6 +202,10 @@ def _table(g: list[Row], defs: list[Any], cis: dict[str, tuple[float, float]]) -
     return "".join(out)
 
 
+def _cell(v: float) -> str:
+    return f"<td data-v='{v!r}'>{v:.3f}</td>" if np.isfinite(v) else "<td>–</td>"
+
+
 def _breakdowns(g: list[Row]) -> str:
     import matplotlib
 
@@ -227,7 +231,7 @@ def _breakdowns(g: list[Row]) -> str:
             vals = [t[t["terrain"] == k][metric].mean() for k in terrains]
             rows.append(
                 f"<tr><td>{html.escape(str(r['method']))} ({html.escape(Path(r.path).name)})</td>"
-                + "".join(f"<td data-v='{v!r}'>{v:.3f}</td>" if np.isfinite(v) else "<td>–</td>" for v in vals)
+                + "".join(_cell(v) for v in vals)
                 + "</tr>"
             )
         parts.append(f"<h4>{metric} per terrain class</h4><table class='sortable'><thead><tr><th>run</th>")

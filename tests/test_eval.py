@@ -48,6 +48,10 @@ def test_oracle_is_perfect_and_results_layout(eval_suite, tmp_path):
         assert key in run
     assert run["suite"]["sha256"] == json.loads((eval_suite / "suite.json").read_text())["sha256"]
     assert run["metrics"]["version"] == "hda-v1" and run["partial"] is False
+    # every package a row depends on (issue 35: pycolmap, open3d, scikit-learn were missing), and the CPU
+    for pkg in ("numpy", "pycolmap", "open3d", "scikit-learn", "opencv-python-headless", "pyproj"):
+        assert pkg in run["packages"], pkg
+    assert run["machine"]["cpu"] and "numpy_simd" in run["machine"]
     table = pd.read_csv(res.folder / "scenes.csv")
     assert len(table) == 8 and (table["status"] == "ok").all()
     assert json.loads((res.folder / "summary.json").read_text())["n_scenes"] == 8

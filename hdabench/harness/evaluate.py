@@ -33,7 +33,15 @@ from hdabench.exec.start import start_context
 from hdabench.exec.worker import SceneOutcome, worker_init, worker_run
 from hdabench.exec.workpool import WorkerPool
 from hdabench.harness.fitting import fit_plan, fitted_model
-from hdabench.harness.record import MethodRecord, RunRecord, SuiteRecord, git_hash, now_utc, package_versions
+from hdabench.harness.record import (
+    MethodRecord,
+    RunRecord,
+    SuiteRecord,
+    git_hash,
+    machine_info,
+    now_utc,
+    package_versions,
+)
 from hdabench.harness.scoring import Scoring, format_summary, read_table, score_outcome, summary, write_table
 from hdabench.harness.tracks import DEFAULT_LIDAR, TRACKS, Track, get_track, lidar_record, run_folder_name
 from hdabench.io.predictions import MethodInfo, PredictionSaver, hardware
@@ -178,6 +186,7 @@ def _plan(
         },
         harness={"timeout_s": float(timeout_s) or None},
         packages=package_versions(),
+        machine=machine_info(),
         git=git_hash(),
         hdabench_version=__version__,
     )

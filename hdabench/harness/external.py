@@ -27,7 +27,15 @@ from hdabench.datasets.suite_ref import SuiteRef, open_suite
 from hdabench.exec.procs import FolderLock
 from hdabench.exec.worker import SceneOutcome
 from hdabench.harness.evaluate import RunResult, _check_resume
-from hdabench.harness.record import MethodRecord, RunRecord, SuiteRecord, git_hash, now_utc, package_versions
+from hdabench.harness.record import (
+    MethodRecord,
+    RunRecord,
+    SuiteRecord,
+    git_hash,
+    machine_info,
+    now_utc,
+    package_versions,
+)
 from hdabench.harness.scoring import Scoring, row, score_outcome, summary, write_table
 from hdabench.harness.tracks import Track, get_track, lidar_record
 from hdabench.io.predictions import (
@@ -113,6 +121,7 @@ def _record(info: MethodInfo, ref: SuiteRef, split: str, run: str, track: Track,
         seeds={"suite": ref.meta.get("seed"), "metrics_mc": metrics["mc_seed"], "method": None},
         harness={"timeout_s": None},
         packages=package_versions(),
+        machine=machine_info(),
         git=git_hash(),
         hdabench_version=__version__,
         predictions={

@@ -10,8 +10,11 @@ parameters, source), the metric signature and groups, and the lidar profile. Eve
 from __future__ import annotations
 
 import datetime as _dt
+import importlib
 import json
+import os
 import platform
+import re
 import subprocess
 from dataclasses import asdict, dataclass, field, replace
 from importlib import metadata
@@ -24,7 +27,9 @@ from hdabench.util.atomic import write_text_atomic
 from hdabench.util.jsonfile import read_json_object
 
 RUN_FILE = "run.json"
-_PACKAGES = ("numpy", "scipy", "rasterio", "opencv-python-headless", "numba", "scikit-image", "pandas")
+# packages whose versions change rows besides hdabench's own requirements (which are all recorded):
+# the fitted methods' optional extras
+_EXTRA_PACKAGES = ("torch", "torchvision", "torchgeo", "dask", "distributed")
 
 
 @dataclass(frozen=True)
@@ -79,6 +84,7 @@ class RunRecord:
     harness: dict[str, Any]
     packages: dict[str, str] = field(default_factory=dict)
     git: str | None = None
+    machine: dict[str, Any] | None = None  # the CPU and its dispatch (machine_info); None in older records
     hdabench_version: str = __version__
     lidar: dict[str, Any] | None = None
     truth_view: str | None = None  # None: a record that does not say (0.1): the camera view
@@ -121,9 +127,10 @@ class RunRecord:
         that are not set are left out."""
         d = asdict(self)
         out: dict[str, Any] = {}
-        optional = ("lidar", "model", "executor", "finished", "truth_view", "fitted_on", "predictions")
+        optional = ("lidar", "model", "executor", "finished", "truth_view", "fitted_on", "predictions",
+                    "machine")  # fmt: skip
         keys = ("run", "method", "predictions", "suite", "fitted_on", "metrics", "truth_definition",
-                "truth_view", "lander", "track", "lidar", "seeds", "harness", "packages", "git",
+                "truth_view", "lander", "track", "lidar", "seeds", "harness", "packages", "machine", "git",
                 "hdabench_version", "model", "executor", "date", "finished", "partial",
                 "complete")  # fmt: skip
         for k in keys:
@@ -169,6 +176,7 @@ class RunRecord:
             harness=dict(d.get("harness") or {}),
             packages=dict(d.get("packages") or {}),
             git=d.get("git"),
+            machine=d.get("machine"),
             hdabench_version=str(d.get("hdabench_version", "")),
             lidar=d.get("lidar"),
             truth_view=d.get("truth_view"),
@@ -225,12 +233,63 @@ def git_hash() -> str | None:
     return out.stdout.strip() or None
 
 
+def _requirements() -> list[str]:
+    """hdabench's own (non-extra) requirements, by distribution name, from its metadata."""
+    try:
+        reqs = metadata.requires("hdabench") or []
+    except metadata.PackageNotFoundError:
+        return []
+    names = []
+    for r in reqs:
+        if "extra ==" in r:
+            continue
+        m = re.match(r"[A-Za-z0-9][A-Za-z0-9._-]*", r)
+        if m:
+            names.append(m.group(0))
+    return names
+
+
 def package_versions() -> dict[str, str]:
-    """Python's and hdabench's version and those of the packages results depend on."""
+    """Python's and hdabench's version, and that of every package a row depends on: all of
+    hdabench's requirements (numpy, scipy, OpenCV, pycolmap, open3d, scikit-learn, ...) and the
+    optional extras that are installed (torch, torchvision, torchgeo, dask)."""
     out = {"python": platform.python_version(), "hdabench": __version__}
-    for name in _PACKAGES:
+    for name in sorted({*_requirements(), *_EXTRA_PACKAGES}, key=str.lower):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             continue
     return out
+
+
+def machine_info() -> dict[str, Any]:
+    """The CPU a run ran on and the code paths it dispatched to (a row's time, and for
+    fitted methods its figures, depend on them): the CPU model, the machine type, the SIMD
+    targets numpy dispatches to, OpenBLAS's kernel (and ``OPENBLAS_CORETYPE`` if set)."""
+    out: dict[str, Any] = {"cpu": _cpu_model(), "machine": platform.machine(), "cores": os.cpu_count()}
+    try:
+        um = importlib.import_module("numpy._core._multiarray_umath")
+        out["numpy_simd"] = [f for f in um.__cpu_dispatch__ if um.__cpu_features__.get(f)]
+    except (ImportError, AttributeError):
+        pass
+    try:
+        from threadpoolctl import threadpool_info
+
+        blas = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+        if blas:
+            out["blas"] = {k: blas[0].get(k) for k in ("internal_api", "version", "architecture")}
+    except ImportError:
+        pass
+    if os.environ.get("OPENBLAS_CORETYPE"):
+        out["openblas_coretype_env"] = os.environ["OPENBLAS_CORETYPE"]
+    return out
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace").splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
