@@ -5,7 +5,8 @@ two-frame descent suite) in a fresh process per setting, each CPU-dispatching la
 one code path by its own switch:
 
 * numpy's SIMD loops: ``NPY_DISABLE_CPU_FEATURES`` (every dispatched feature this CPU has,
-  and the AVX2/FMA3 group alone), so the baseline loops run;
+  its AVX-512 targets alone, as on an AVX2 machine, and the AVX2/FMA3 group alone), so the
+  baseline loops run;
 * OpenBLAS: ``OPENBLAS_CORETYPE`` (Prescott = SSE3 kernels, Haswell = AVX2);
 * OpenCV: ``OPENCV_CPU_DISABLE`` of its dispatched features (and ``cv2.setUseOptimized(False)``);
 * numba: ``NUMBA_CPU_NAME=generic`` (no host-specific instructions);
@@ -48,6 +49,8 @@ def _numpy_features() -> list[str]:
 
 def _settings() -> dict[str, tuple[dict[str, str], str]]:
     np_all = " ".join(_numpy_features())
+    # an AVX2 machine's numpy: this CPU's dispatch less its AVX-512 targets (nothing to switch off elsewhere)
+    avx512 = " ".join(f for f in _numpy_features() if "AVX512" in f or f == "X86_V4")
     cv = "SSE4_1 SSE4_2 POPCNT AVX FP16 AVX2 FMA3 AVX_512F AVX512_COMMON AVX512_SKX AVX512_CLX"
     off_cv = "import cv2; cv2.setUseOptimized(False)"
     every = {"NPY_DISABLE_CPU_FEATURES": np_all, "OPENBLAS_CORETYPE": "Prescott",
@@ -55,6 +58,7 @@ def _settings() -> dict[str, tuple[dict[str, str], str]]:
     return {
         "default": ({}, ""),
         "numpy baseline loops": ({"NPY_DISABLE_CPU_FEATURES": np_all}, ""),
+        "numpy as on AVX2": ({"NPY_DISABLE_CPU_FEATURES": avx512} if avx512 else {}, ""),
         "numpy without AVX2/FMA3": ({"NPY_DISABLE_CPU_FEATURES": "AVX2 FMA3 X86_V3"}, ""),
         "OpenBLAS Prescott": ({"OPENBLAS_CORETYPE": "Prescott"}, ""),
         "OpenBLAS Haswell": ({"OPENBLAS_CORETYPE": "Haswell"}, ""),
@@ -62,6 +66,21 @@ def _settings() -> dict[str, tuple[dict[str, str], str]]:
         "numba generic CPU": ({"NUMBA_CPU_NAME": "generic"}, ""),
         "all switched": (every, off_cv),
     }
+
+
+def _machine() -> str:
+    """What this machine dispatches to by default: numpy's SIMD targets, OpenBLAS's kernel,
+    whether numba vectorises with Intel's SVML (it does when the icc_rt package is installed)."""
+    import numba
+    from threadpoolctl import threadpool_info
+
+    blas = [i.get("architecture") for i in threadpool_info() if i.get("user_api") == "blas"]
+    env = os.environ.get("OPENBLAS_CORETYPE")
+    kernel = blas[0] if blas else "?"
+    where = f" (OPENBLAS_CORETYPE={env} here; the default row unsets it)" if env else ""
+    svml = "on" if numba.config.USING_SVML else "off"
+    simd = " ".join(_numpy_features()) or "nothing"
+    return f"numpy dispatches {simd}; OpenBLAS kernel {kernel}{where}; numba SVML {svml}"
 
 
 def _layers(folder: Path) -> dict[str, str]:
@@ -101,6 +120,7 @@ def main() -> int:
             '"sun_elevations_deg": (10.0,), "classes": MOON_CLASSES[1:3]}',
         ))  # fmt: skip
     differs = False
+    print(_machine())
     with tempfile.TemporaryDirectory() as tmp:
         for suite, override in jobs:
             ref_sha, ref = "", {}

@@ -160,7 +160,8 @@ def test_the_scan_catches(code):
         "example.py", "import numpy\nimport numpy as np\nimport scipy.linalg\n" + code
     )
     assert found, f"the scan missed {code!r}"
-    assert CAUGHT[code].lstrip(".") in f"{found[0].what} {found[0].source}".replace("numpy.", "np."), found
+    want = CAUGHT[code].lstrip(".").replace("numpy.", "np.")
+    assert want in f"{found[0].what} {found[0].source}".replace("numpy.", "np."), found
 
 
 @pytest.mark.parametrize("code", NOT_CAUGHT)
@@ -213,6 +214,8 @@ for dt in (np.float64, np.float32):
     b = rng.uniform(0.5, 50, 20_003).astype(dt)
     for name in sorted(bits_scan.dispatched_ufuncs() & bits_scan.EXACT):
         f = getattr(np, name)
+        if not isinstance(f, np.ufunc):
+            continue
         args = (a, b)[: f.nin] if name != "ldexp" else (a, np.arange(20_003) % 7)
         try:
             out = f(*args)
