@@ -261,7 +261,7 @@ class _Scanner(ast.NodeVisitor):
             elif len(parts) == 2 and parts[1] in BLAS:
                 self._flag(node, f"np.{parts[1]} (BLAS)")
             elif len(parts) == 2 and parts[1] in self.inexact:
-                self._flag(node, f"np.{parts[1]} (an inexact ufunc numpy dispatches on the CPU, or calls one)")
+                self._flag(node, f"np.{parts[1]} (an inexact ufunc numpy dispatches, or calls one)")
             elif len(parts) == 2 and parts[1] == "einsum" and any(k.arg == "optimize" for k in node.keywords):
                 self._flag(node, "np.einsum with optimize (may call BLAS through tensordot)")
         elif parts and parts[0] in self.linalg_names:
