@@ -282,10 +282,12 @@ def _runs(g: list[Row], out_dir: Path | None) -> str:
         title = f"{r.get('method')} / {folder.name}"
         card = model_card(run)
         card_html = f"<br>model: {html.escape(card)}" if card else ""
+        mach = (run.machine if run else None) or {}
+        cpu = f", CPU {html.escape(str(mach.get('cpu')))}" if mach.get("cpu") else ""
         items.append(
             f"<li><b>{html.escape(title)}</b> version {html.escape(str(r.get('method_version')))}, "
             f"parameters <code>{html.escape(params)}</code>, date {html.escape(str(date))}, "
-            f"git {html.escape(git)}, packages {html.escape(pk)}; {links}"
+            f"git {html.escape(git)}, packages {html.escape(pk)}{cpu}; {links}"
             f"{card_html}<br>reproduce: <code>{html.escape(_command(r))}</code></li>"
         )
     return "<ul>" + "".join(items) + "</ul>"
