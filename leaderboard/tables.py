@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from hdabench.harness.record import RunRecord
-from hdabench.metrics import hda_v1, recon_v1
+from hdabench.metrics import hda_v1, hda_v2, recon_v1
 from hdabench.util.errors import InputError
 from hdabench.util.jsonfile import read_json_object
 
@@ -252,6 +252,8 @@ def _metrics_of(g: list[Row]) -> list[hda_v1.MetricDef]:
     defs = list(hda_v1.METRICS)
     if any(recon_v1.VERSION in r.get("metric_groups", ()) for r in g):
         defs += list(recon_v1.METRICS)
+    if any(hda_v2.VERSION in r.get("metric_groups", ()) for r in g):
+        defs += list(hda_v2.METRICS)
     return _ordered(tuple(defs)) + list(TIMES)
 
 

@@ -59,7 +59,7 @@ class IngestOptions:
         """What makes a product's scenes: a rerun with the same key finds them done."""
         return hashlib.sha256(json.dumps({
             "version": __version__, "renderer": RENDERER_VERSION, "sources": sources,
-            "lander": self.lander.to_dict(),
+            "lander": {k: v for k, v in self.lander.to_dict().items() if k != "divert_m"},  # no scene bit
             "definition": self.definition, "tile": self.tile, "overlap": self.overlap,
             "target_gsd_m": self.target_gsd_m, "gsd_m": self.gsd_m, "seed": self.seed,
             "augment": self.terrain.name if self.terrain else None, "n_product": n_product, "sun": sun,

@@ -72,6 +72,15 @@ def add_parser(sub: Any, quiet: argparse.ArgumentParser) -> None:
         "scores to the same rows (a published run anyone can re-score without the method)",
     )
     e.add_argument(
+        "--metrics",
+        action="append",
+        default=[],
+        metavar="GROUP",
+        help="also score this metric group besides the track's own (hda-v2: pooled, threshold-free, "
+        "calibration, hazard-class and divert-limited site-query figures; docs/metrics.md); the run "
+        "folder's name gets -GROUP",
+    )
+    e.add_argument(
         "--fit-suite",
         metavar="SUITE",
         help="for a fitted method: fit it on this suite's train split (cached: once per suite) and score "
@@ -105,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
             timeout_s=args.timeout,
             scheduler=args.scheduler,
             save_predictions=args.save_predictions,
+            metrics=tuple(args.metrics),
         )
     finally:
         progress.close()

@@ -20,9 +20,9 @@ from numpy.typing import NDArray
 
 from hdabench.model.landers import get_lander
 from hdabench.model.scene import FeatureTable, Scene
+from hdabench.truth.hazards import HAZARD_CLASSES as HAZARD_CLASSES
+from hdabench.truth.hazards import hazard_classes as truth_hazard_classes
 from hdabench.util.geotiff import write_geotiff
-
-HAZARD_CLASSES = {0: "safe", 1: "rock", 2: "crater", 3: "slope", 4: "roughness", 5: "shadow", 255: "invalid"}
 
 # RGBA, chosen to read on a map: safe green, rock red, crater orange, slope purple,
 # roughness magenta, shadow dark blue, invalid transparent black
@@ -89,46 +89,12 @@ def class_tags(name: str) -> dict[str, str]:
     return {}
 
 
-def _disc_mask(shape: tuple[int, int], table: FeatureTable, grow_px: float) -> NDArray[np.bool_]:
-    """Cells within ``grow_px`` of any feature's disc (radius diameter / 2 / gsd, px given)."""
-    import cv2
-
-    mask = np.zeros(shape, np.uint8)
-    for x, y, r in zip(table.x, table.y, table.diameter_m, strict=True):
-        cv2.circle(mask, (round(float(x)), round(float(y))), max(0, round(float(r) + grow_px)), 1, -1)
-    return mask.astype(bool)
-
-
 def hazard_classes(scene: Scene) -> NDArray[np.uint8]:
-    """The ``hazard`` layer of a scene: the class of each landing centre. An unsafe centre
-    takes the first class that explains it, in this order: *rock* when its footprint reaches
-    a rock (disc of the rock's diameter) and the roughness exceeds the lander's limit;
-    *crater* when its footprint reaches inside a crater's rim and slope or roughness exceed
-    the limits; then *slope*, *roughness*, and *shadow* (too much of the footprint in shadow,
-    for landers that treat shadow as a hazard); 255 where the truth is invalid."""
-    t = scene.truth
+    """The ``hazard`` layer of a scene: the class of each landing centre, as
+    :func:`hdabench.truth.hazards.hazard_classes` defines it (the one definition tiles and
+    metrics share)."""
     lander = get_lander(scene.lander)
-    gsd = scene.gsd_m
-    r_fp = lander.footprint_diameter_m / 2.0 / gsd
-    with np.errstate(invalid="ignore"):
-        steep = t.slope_deg > lander.max_slope_deg
-        rough = t.roughness_m > lander.max_roughness_m
-
-    def radii(table: FeatureTable) -> FeatureTable:
-        return FeatureTable(table.x, table.y, table.diameter_m / 2.0 / gsd, table.size_m)
-
-    rock_near = _disc_mask(t.safe.shape, radii(scene.rocks), r_fp)
-    crater_near = _disc_mask(t.safe.shape, radii(scene.craters), r_fp)
-    out = np.full(t.safe.shape, 5, np.uint8)
-    unsafe = t.valid & ~t.safe
-    # assigned from the last class to the first, so the first that applies wins
-    out[unsafe & rough] = 4
-    out[unsafe & steep] = 3
-    out[unsafe & crater_near & (steep | rough)] = 2
-    out[unsafe & rock_near & rough] = 1
-    out[t.safe] = 0
-    out[~t.valid] = 255
-    return out
+    return truth_hazard_classes(scene.truth, scene.rocks, scene.craters, lander, scene.gsd_m)
 
 
 def clip_features(table: FeatureTable, r0: int, c0: int, size: int) -> pd.DataFrame:

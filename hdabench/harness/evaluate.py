@@ -42,7 +42,15 @@ from hdabench.harness.record import (
     now_utc,
     package_versions,
 )
-from hdabench.harness.scoring import Scoring, format_summary, read_table, score_outcome, summary, write_table
+from hdabench.harness.scoring import (
+    Scoring,
+    extra_groups,
+    format_summary,
+    read_table,
+    score_outcome,
+    summary,
+    write_table,
+)
 from hdabench.harness.tracks import DEFAULT_LIDAR, TRACKS, Track, get_track, lidar_record, run_folder_name
 from hdabench.io.predictions import MethodInfo, PredictionSaver, hardware
 from hdabench.io.scene_io import read_scene
@@ -114,6 +122,7 @@ def evaluate(
     scheduler: str | None = None,
     fit_suite: str | None = None,
     save_predictions: str | Path | None = None,
+    metrics: tuple[str, ...] = (),
 ) -> RunResult:
     """Evaluate a method on a suite split; resume an existing run of the same name
     (``retry_failed``: run its failed scenes again instead of keeping their failures).
@@ -129,9 +138,11 @@ def evaluate(
     (:class:`~hdabench.exec.procs.FolderLock`). ``scheduler``: run the method calls on that
     Dask cluster (:mod:`hdabench.exec.cluster`). ``save_predictions``: also write each scene's
     answer there as ``hdabench-predictions-1`` files (:mod:`hdabench.io.predictions`), which
-    ``hdabench score`` scores to the same rows."""
+    ``hdabench score`` scores to the same rows. ``metrics``: metric groups to score besides the
+    track's own (``hda-v2``); the run folder's name then ends in ``-GROUP`` for each, so a run
+    scored with more groups never meets one scored with fewer."""
     plan = _plan(method_spec, suite, split, workers, out, run, limit, params, track, lidar, timeout_s,
-                 model, fit_suite)  # fmt: skip
+                 model, fit_suite, metrics)  # fmt: skip
     saver = PredictionSaver.start(save_predictions, _method_info(plan)) if save_predictions else None
     with FolderLock(plan.folder, "run"):
         result = _run(plan, workers, log, progress, retry_failed, model, scheduler, saver)
@@ -143,7 +154,7 @@ def evaluate(
 def _plan(
     method_spec: str, suite: str, split: str, workers: int, out: str | Path, run: str, limit: int | None,
     params: dict[str, Any] | None, track: str, lidar: str, timeout_s: float, model: str | Path | None = None,
-    fit_suite: str | None = None,
+    fit_suite: str | None = None, metrics: tuple[str, ...] = (),
 ) -> RunPlan:  # fmt: skip
     """Check every argument, open the suite and load the method: a :class:`RunPlan`."""
     if not split or not isinstance(split, str):
@@ -166,13 +177,14 @@ def _plan(
     ref.check_scenes(ids)  # a scene whose metadata was edited is refused by name, up front
     lm = load_method(method_spec, params)
     fitted_on, fit_ref = fit_plan(lm, ref, model, fit_suite)  # refused before anything is written
-    scoring = Scoring.of(tr.groups)
-    metrics = scoring.record()
+    extra = extra_groups(tr.groups, metrics)
+    scoring = Scoring.of((*tr.groups, *extra))
+    metrics_rec = scoring.record()
     record = RunRecord(
         run=run,
         method=MethodRecord(lm.name, lm.spec, lm.version, lm.params, lm.source_sha256, lm.description),
         suite=SuiteRecord.of(ref, split),
-        metrics=metrics,
+        metrics=metrics_rec,
         truth_definition=ref.meta.get("truth_definition"),
         truth_view=tr.truth_view,
         fitted_on=fitted_on or None,
@@ -181,7 +193,7 @@ def _plan(
         lidar=lidar_record(lidar) if tr.lidar else None,
         seeds={
             "suite": ref.meta.get("seed"),
-            "metrics_mc": metrics["mc_seed"],
+            "metrics_mc": metrics_rec["mc_seed"],
             "method": lm.params.get("seed"),
         },
         harness={"timeout_s": float(timeout_s) or None},
@@ -191,7 +203,8 @@ def _plan(
         hdabench_version=__version__,
     )
     transfer = bool(fitted_on) and fitted_on["sha256"] != ref.meta["sha256"]
-    name = tr.folder(run, lidar) + (f"-fit-{fitted_on['name']}" if transfer else "")
+    name = tr.folder(run, lidar) + "".join(f"-{g}" for g in extra)
+    name += f"-fit-{fitted_on['name']}" if transfer else ""
     folder = Path(out) / ref.name / lm.name / name
     return RunPlan(lm, ref, tr, ids, partial, scoring, record, folder, lidar if tr.lidar else None,
                    timeout_s or None, fit_ref)  # fmt: skip

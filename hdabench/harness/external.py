@@ -197,7 +197,8 @@ def _score_one(ref: SuiteRef, track: Track, sid: str, p: ScenePrediction, scorin
     scene = track.scored_scene(read_scene(ref.scene_dir(sid), with_frames=False))
     t = p.runtime_s if math.isfinite(p.runtime_s) else float("nan")
     if p.detection is None:
-        return row(sid, ref.split_of(sid), "failed", p.failed or "failed", t, scene.shape, scoring.worst())
+        worst = scoring.worst(scene)
+        return row(sid, ref.split_of(sid), "failed", p.failed or "failed", t, scene.shape, worst)
     return score_outcome(
         scene, ref.split_of(sid), SceneOutcome("ok", p.detection, t), scoring, folder / "maps"
     )

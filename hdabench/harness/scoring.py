@@ -18,11 +18,12 @@ import pandas as pd
 
 from hdabench.exec.worker import SceneOutcome
 from hdabench.methods.contract import Detection, MethodOutputError, validate_detection
-from hdabench.metrics import hda_v1, recon_v1
+from hdabench.metrics import hda_v1, hda_v2, recon_v1
 from hdabench.metrics.hda_v1 import MetricDef
 from hdabench.model.landers import get_lander
 from hdabench.model.scene import Scene
 from hdabench.util.atomic import atomic_path
+from hdabench.util.errors import InputError, did_you_mean
 
 MAP_PX = 256  # the longer side of a saved safety-map thumbnail
 
@@ -37,6 +38,8 @@ class MetricGroup:
     score: Callable[[Detection, Scene, Any], dict[str, float]]
     worst: Callable[[], dict[str, float]]
     aggregate: Callable[[list[dict[str, Any]]], dict[str, float]]
+    worst_on: Callable[[Scene, Any], dict[str, float]] | None = None  # a failed scene, when it is at hand
+    counts: tuple[str, ...] = ()  # per-scene columns behind pooled figures (not figures themselves)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -51,6 +54,17 @@ def _recon(det: Detection, scene: Scene, cfg: Any) -> dict[str, float]:
     return recon_v1.score_dem(det.dem, scene.truth, cfg)
 
 
+def _hda2(det: Detection, scene: Scene, cfg: Any) -> dict[str, float]:
+    lander = get_lander(scene.lander)
+    t = scene.truth
+    return hda_v2.score_scene(det, t, scene.rocks, scene.craters, lander, scene.gsd_m, scene.id, cfg)
+
+
+def _hda2_worst(scene: Scene, cfg: Any) -> dict[str, float]:
+    lander = get_lander(scene.lander)
+    return hda_v2.worst_on_scene(scene.truth, scene.rocks, scene.craters, lander, scene.gsd_m, scene.id, cfg)
+
+
 GROUPS: dict[str, MetricGroup] = {
     g.version: g
     for g in (
@@ -58,9 +72,21 @@ GROUPS: dict[str, MetricGroup] = {
                     hda_v1.aggregate),
         MetricGroup(recon_v1.VERSION, recon_v1.METRICS, recon_v1.ReconConfig(), _recon, recon_v1.worst_case,
                     recon_v1.aggregate),
+        MetricGroup(hda_v2.VERSION, hda_v2.METRICS, hda_v2.HdaV2Config(), _hda2, hda_v2.worst_case,
+                    hda_v2.aggregate, _hda2_worst, hda_v2.COUNTS),
     )
 }  # fmt: skip
 PRIMARY = hda_v1.VERSION  # every run is scored with it; its signature is the run's
+
+
+def extra_groups(track_groups: tuple[str, ...], asked: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """The metric groups ``asked`` for besides a track's own, checked: known, not the track's,
+    each once, in the registry's order."""
+    for g in asked:
+        if g not in GROUPS:
+            known = ", ".join(GROUPS)
+            raise InputError(f"unknown metric group {g!r}{did_you_mean(g, list(GROUPS))}; known: {known}")
+    return tuple(g for g in GROUPS if g in asked and g not in track_groups)
 
 
 def metric_names(groups: tuple[str, ...] | list[str]) -> tuple[str, ...]:
@@ -91,9 +117,13 @@ class Scoring:
             out["groups"] = others
         return out
 
-    def worst(self) -> dict[str, float]:
-        """Every metric of every group at its worst value (a failed scene)."""
-        return {k: v for g in self.groups for k, v in g.worst().items()}
+    def worst(self, scene: Scene | None = None) -> dict[str, float]:
+        """Every metric of every group at its worst value (a failed scene; groups that pool
+        over centres count the scene's centres when it is given)."""
+        out: dict[str, float] = {}
+        for g in self.groups:
+            out.update(g.worst_on(scene, g.config) if g.worst_on and scene is not None else g.worst())
+        return out
 
     def score(self, det: Detection, scene: Scene) -> dict[str, float]:
         return {k: v for g in self.groups for k, v in g.score(det, scene, g.config).items()}
@@ -122,11 +152,11 @@ def score_outcome(
     ``maps_dir``), or a failure at the worst case with its reason."""
     t = outcome.seconds
     if not outcome.ok:
-        return row(scene.id, split, "failed", str(outcome.payload), t, scene.shape, cfg.worst())
+        return row(scene.id, split, "failed", str(outcome.payload), t, scene.shape, cfg.worst(scene))
     try:
         det = validate_detection(outcome.payload, scene.shape)
     except MethodOutputError as err:
-        return row(scene.id, split, "failed", f"invalid output: {err}", t, scene.shape, cfg.worst())
+        return row(scene.id, split, "failed", f"invalid output: {err}", t, scene.shape, cfg.worst(scene))
     m = cfg.score(det, scene)
     if maps_dir is not None:
         save_map(maps_dir / f"{scene.id}.npz", det)
@@ -160,7 +190,7 @@ def read_table(folder: Path) -> list[dict[str, Any]]:
         table,
         dtype={"reason": str, "scene": str, "split": str, "status": str},
         keep_default_na=False,
-        na_values={c: [""] for c in metric_names(tuple(GROUPS))},
+        na_values={c: [""] for g in GROUPS.values() for c in (*g.names, *g.counts)},
     )
     return list(df.to_dict("records"))
 
@@ -211,7 +241,7 @@ def format_summary(summary: dict[str, Any]) -> str:
     for g in groups:
         for m in GROUPS[g].metrics if g in GROUPS else ():
             v = summary[m.name]
-            better = ("higher" if m.higher_is_better else "lower") if m.ranked else "signed, not ranked"
+            better = ("higher" if m.higher_is_better else "lower") if m.ranked else "not ranked"
             lines.append(f"{m.name:<18} {v:>9.4f}  {better}")
     lines.append(f"{'time_per_scene_s':<18} {summary['time_per_scene_s']:>9.4f}  lower")
     lines.append(f"{'time_per_mpx_s':<18} {summary['time_per_mpx_s']:>9.4f}  lower")

@@ -43,6 +43,9 @@ class LanderProfile:
         shadow_is_hazard: unobservable (shadowed) terrain in the footprint is unsafe.
         max_shadow_fraction: when shadow is a hazard, the largest fraction of the footprint
             area that may be in shadow (0 = any shadowed pixel makes the centre unsafe).
+        divert_m: optional: how far (m, horizontal) the lander can still move its aim at the
+            last hazard-detection decision, the reach of ``hda-v2``'s site queries; None for
+            a profile that does not say (the metrics then use their documented default).
         sources: a source note for every field above ("assumed" where none exists).
     """
 
@@ -57,10 +60,15 @@ class LanderProfile:
     shadow_is_hazard: bool
     max_shadow_fraction: float = 0.0
     sources: dict[str, str] = field(default_factory=dict, compare=False, hash=False)
+    divert_m: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form, as recorded in results and scene metadata."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """Plain-data form, as recorded in results and scene metadata (an unset optional
+        ``divert_m`` is left out, so records of profiles without it read as before)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        if out["divert_m"] is None:
+            del out["divert_m"]
+        return out
 
 
 def _profile_from_table(name: str, table: dict[str, Any], origin: str) -> LanderProfile:
@@ -91,10 +99,16 @@ def _profile_from_table(name: str, table: dict[str, Any], origin: str) -> Lander
     if isinstance(frac, bool) or not isinstance(frac, int | float) or not 0.0 <= frac < 1.0:
         raise InputError(f"{where}: max_shadow_fraction must be in [0, 1), got {frac!r}")
     values["max_shadow_fraction"] = float(frac)
+    divert = table.get("divert_m")
+    bad = isinstance(divert, bool) or not isinstance(divert, int | float) or not math.isfinite(divert)
+    if divert is not None and (bad or divert <= 0):
+        raise InputError(f"{where}: divert_m must be a positive number of metres, got {divert!r}")
+    values["divert_m"] = None if divert is None else float(divert)
     sources_in = table.get("sources", {})
     if not isinstance(sources_in, dict):
         raise InputError(f"{where}: [sources] must be a table of strings")
-    keys = (*_NUMERIC, "n_pads", "shadow_is_hazard", "max_shadow_fraction")
+    keys: tuple[str, ...] = (*_NUMERIC, "n_pads", "shadow_is_hazard", "max_shadow_fraction")
+    keys += ("divert_m",) if divert is not None else ()
     sources = {k: str(sources_in.get(k, "assumed")) for k in keys}
     return LanderProfile(
         name=name,
