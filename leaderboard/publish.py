@@ -5,8 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hdabench.leaderboard.csv_table import render_csv
 from hdabench.leaderboard.html import render_html
-from hdabench.leaderboard.tables import Row, collect, render_csv, render_md
+from hdabench.leaderboard.tables import Row, collect, render_md
 from hdabench.leaderboard.transfer import render_transfer_md
 from hdabench.util.errors import InputError
 

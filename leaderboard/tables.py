@@ -24,8 +24,6 @@ that is not the suite it scored. CSV is written with the ``csv`` module at full 
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import re
 from dataclasses import dataclass
@@ -33,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from hdabench.harness.record import RunRecord
+from hdabench.leaderboard import paired
 from hdabench.metrics import hda_v1, hda_v2, recon_v1
 from hdabench.util.errors import InputError
 from hdabench.util.jsonfile import read_json_object
@@ -239,7 +238,8 @@ def _groups(rows: list[Row]) -> dict[GroupKey, list[Row]]:
     for r in rows:
         groups.setdefault(_key(r), []).append(r)
     for g in groups.values():
-        g.sort(key=lambda r: (is_partial(r), -_num(r, PRIMARY, 0.0), _num(r, SAFETY, 1.0)))
+        first = paired.primary_of([r for r in g if not is_partial(r)])  # p_safe_query where all have it
+        g.sort(key=lambda r: (is_partial(r), -_num(r, first, 0.0), _num(r, SAFETY, 1.0)))
     return dict(sorted(groups.items(), key=lambda kv: _group_order(kv[0])))
 
 
@@ -300,76 +300,23 @@ def _info_cells(r: Row, rank: str, flag: bool = False) -> list[str]:
 INFO_HEAD = ["rank", "method", "run", "version", "parameters", "scenes", "failed"]
 
 
+def ranked(g: list[Row]) -> tuple[str, list[Row], list[paired.Paired | None], list[int]]:
+    """A group's primary metric, its complete runs in rank order, each one's paired comparison
+    with the next, and their shared ranks (:mod:`hdabench.leaderboard.paired`)."""
+    done = [r for r in g if not is_partial(r)]
+    metric = paired.primary_of(done)
+    pairs = paired.adjacent(done, metric)
+    return metric, done, pairs, paired.shared_ranks(pairs)
+
+
 def _table_rows(g: list[Row], defs: list[hda_v1.MetricDef]) -> list[list[str]]:
-    rows, rank = [], 0
-    for r in g:
-        if is_partial(r):
-            label = "partial"
-        else:
-            rank += 1
-            label = str(rank)
-        rows.append(_info_cells(r, label, bits_differ(r, g)) + [_fmt(r.get(d.name), d) for d in defs])
-    return rows
-
-
-def _csv(groups: dict[GroupKey, list[Row]]) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    names = [d.name for d in _ordered(tuple(hda_v1.METRICS) + tuple(recon_v1.METRICS))] + [
-        d.name for d in TIMES
+    _, done, _, ranks = ranked(g)
+    rank_of = {id(r): k for r, k in zip(done, ranks, strict=True)}
+    return [
+        _info_cells(r, str(rank_of[id(r)]) if id(r) in rank_of else "partial", bits_differ(r, g))
+        + [_fmt(r.get(d.name), d) for d in defs]
+        for r in g
     ]
-    w.writerow(
-        [
-            "suite",
-            "suite_sha256",
-            "split",
-            "track",
-            "metrics_version",
-            "metrics_signature",
-            "truth_definition",
-            "suite_seed",
-            "rank",
-            "partial",
-            "method",
-            "run",
-            "method_version",
-            "params_changed",
-            "n_scenes",
-            "n_failed",
-            *names,
-            "path",
-            "suite_bits_match_group",
-        ]
-    )
-    for key, g in groups.items():
-        rank = 0
-        for r in g:
-            part = is_partial(r)
-            rank += 0 if part else 1
-            w.writerow(
-                [
-                    key.suite,
-                    suite_sha256(r),
-                    key.split,
-                    key.track,
-                    key.metrics_version,
-                    key.metrics_signature,
-                    key.truth_definition,
-                    key.suite_seed,
-                    "" if part else rank,
-                    part,
-                    r.get("method"),
-                    Path(r.path).name,
-                    r.get("method_version"),
-                    json.dumps(changed_params(r), sort_keys=True),
-                    r.get("n_scenes"),
-                    r.get("n_failed"),
-                    *[repr(float(r[n])) if isinstance(r.get(n), int | float) else "" for n in names],
-                    r.path,
-                    not bits_differ(r, g),
-                ]
-            )
-    return buf.getvalue()
 
 
 def render_md(rows: list[Row]) -> str:
@@ -384,14 +331,12 @@ def render_md(rows: list[Row]) -> str:
         parts.append("| " + " | ".join(head) + " |")
         parts.append("|---:|" + "|".join("---" for _ in head[1:]) + "|")
         parts += ["| " + " | ".join(b) + " |" for b in body]
+        metric, done, pairs, _ = ranked(g)
+        if len(done) > 1:
+            parts.append("\n" + paired.render_md(done, metric, pairs))
         if any(is_partial(r) for r in g):
             parts.append(f"\n_{note}_")
         if any(bits_differ(r, g) for r in g):
             parts.append("\n" + "\n".join(f"_{line}_" for line in bits_note(g).splitlines()))
         parts.append("")
     return "\n".join(parts) + "\n"
-
-
-def render_csv(rows: list[Row]) -> str:
-    """The leaderboard as CSV: one line per run, its group's columns first."""
-    return _csv(_groups(rows))

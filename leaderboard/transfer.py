@@ -92,7 +92,8 @@ def transfer_table(rows: list[Row]) -> tuple[list[str], dict[str, dict[str, Cell
         intervals = {m: bootstrap_ci(_scene_values(r.path, m)) for m in CELL_METRICS}
         fit = run.fitted_suite()
         # in-distribution: the suite it was fitted on, on a split that holds nothing out
-        same = fit.get("sha256") == run.suite.sha256 and not held_out(run.suite.name, str(r.get("split", "")))
+        definition = str(run.suite.built_from or run.suite.name)  # a seed variant's is its definition's
+        same = fit.get("sha256") == run.suite.sha256 and not held_out(definition, str(r.get("split", "")))
         away, seen = first.get(col, (True, str(run.finished or "")))
         first[col] = (away and not same, seen)
         table.setdefault(_row_label(r, fit), {})[col] = Cell(values, intervals, same, r.path)

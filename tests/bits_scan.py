@@ -39,6 +39,8 @@ PATH_GLOBS = (
     "hdabench/truth/compute.py",
     "hdabench/truth/footprint.py",
     "hdabench/truth/kernels.py",
+    "hdabench/truth/dispersion.py",
+    "hdabench/truth/hazards.py",
     "hdabench/util/fixedla.py",
     "hdabench/util/fixedfilters.py",
     "hdabench/io/colmap_text.py",
@@ -71,11 +73,22 @@ CALLS_INEXACT = frozenset({
 # Gaussian kernels with np.exp): use hdabench.util.fixedfilters
 LIBRARY_INEXACT = frozenset({
     "gaussian_filter", "gaussian_filter1d", "gaussian_laplace", "gaussian_gradient_magnitude",
-    "fourier_gaussian",
+    "fourier_gaussian", "gaussian", "logsumexp", "softmax", "log_softmax",
+})  # fmt: skip
+
+# numpy's transcendental functions: inexact whatever this numpy build dispatches (a build
+# without SIMD targets for them, e.g. on another architecture, still has them flagged)
+STATIC_INEXACT = frozenset({
+    "exp", "exp2", "expm1", "log", "log2", "log10", "log1p", "power", "float_power", "sin", "cos", "tan",
+    "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh", "arcsinh", "arccosh", "arctanh", "cbrt",
+    "logaddexp", "logaddexp2",
 })  # fmt: skip
 
 # BLAS / LAPACK entry points
-BLAS = frozenset({"dot", "vdot", "inner", "outer_blas", "matmul", "tensordot", "kron", "matvec", "vecmat"})
+BLAS = frozenset({
+    "dot", "vdot", "inner", "matmul", "tensordot", "matvec", "vecmat", "vecdot", "convolve", "correlate",
+    "cov", "corrcoef", "polyfit",
+})  # fmt: skip
 
 # exponents numpy's ``array ** e`` turns into an exact ufunc (square, sqrt, reciprocal, ...)
 EXACT_EXPONENTS = (2, 2.0, 0.5, 1, 1.0, -1, -1.0, 0, 0.0)
@@ -99,6 +112,7 @@ ALLOWED: dict[tuple[str, str, str], str] = {
     ("hdabench/io/scene_io.py", "_write_frames", "2 ** first.bits"): "scalar: the integer bit depth",
     ("hdabench/io/scene_io.py", "_read_frames", "2 ** bits"): "scalar: the integer bit depth",
     ("loaders/sequence.py", "read_sequence", "2 ** bits"): "scalar: the integer bit depth",
+    ("loaders/regions.py", "bbox_regions", "inv @ (x, y)"): "rasterio Affine: ~grid.transform, times a point",
 }  # fmt: skip
 
 
@@ -113,7 +127,7 @@ def dispatched_ufuncs() -> set[str]:
 def inexact_names() -> set[str]:
     """Every ``np.<name>`` that computes an inexact dispatched ufunc, aliases included
     (``np.atan`` is ``np.arctan``, ``np.pow`` is ``np.power``)."""
-    inexact = dispatched_ufuncs() - EXACT
+    inexact = (dispatched_ufuncs() - EXACT) | (STATIC_INEXACT - EXACT)
     out = set(CALLS_INEXACT)
     for name in dir(np):
         obj = getattr(np, name, None)
@@ -177,6 +191,9 @@ def _affine(node: ast.expr) -> bool:
     return False
 
 
+DUNDERS = frozenset({"__pow__", "__rpow__", "__ipow__", "__matmul__", "__rmatmul__", "__imatmul__"})
+
+
 class _Scanner(ast.NodeVisitor):
     def __init__(self, rel: str, inexact: set[str]) -> None:
         self.rel, self.inexact = rel, inexact
@@ -184,7 +201,7 @@ class _Scanner(ast.NodeVisitor):
         self.allowed_used: set[tuple[str, str, str]] = set()
         self.functions: list[str] = []
         self.numpy_names = {"np", "numpy"}
-        self.linalg_names: set[str] = set()
+        self.modules: dict[str, str] = {}  # local name -> the scipy / skimage module it is
 
     def _flag(self, node: ast.AST, what: str) -> None:
         src = ast.unparse(node)
@@ -206,21 +223,35 @@ class _Scanner(ast.NodeVisitor):
         for a in node.names:
             if a.name == "numpy":
                 self.numpy_names.add(a.asname or "numpy")
-            if a.name in ("numpy.linalg", "scipy.linalg"):
-                self.linalg_names.add(a.asname or a.name)
+            elif a.name.startswith("numpy."):
+                self._numpy_module(node, a.name.split(".")[1:])
+            elif a.name.split(".")[0] in ("scipy", "skimage"):
+                self.modules[a.asname or a.name.split(".")[0]] = a.name if a.asname else a.name.split(".")[0]
+                if "linalg" in a.name.split("."):
+                    self._flag(node, f"imports {a.name} (LAPACK / BLAS)")
         self.generic_visit(node)
 
+    def _numpy_module(self, node: ast.AST, parts: list[str]) -> None:
+        if parts[:1] in (["linalg"], ["emath"]) or parts[:2] == ["lib", "scimath"]:
+            self._flag(node, f"imports numpy.{'.'.join(parts)} (LAPACK / BLAS or np.power, np.log)")
+
     def visit_ImportFrom(self, node: ast.ImportFrom) -> None:
-        if node.module == "numpy":
+        mod = node.module or ""
+        if any(a.name == "*" for a in node.names):
+            self._flag(node, f"from {mod} import *: the scan cannot see what it brings")
+        if mod == "numpy":
             for a in node.names:
-                if a.name in self.inexact or a.name in BLAS or a.name == "linalg":
+                if a.name in self.inexact or a.name in BLAS or a.name in ("linalg", "emath"):
                     self._flag(node, f"imports numpy's {a.name}")
-        if node.module in ("numpy.linalg", "scipy.linalg"):
-            self._flag(node, f"imports from {node.module}")
-        if (node.module or "").startswith(("scipy", "skimage")):
+        elif mod.startswith("numpy."):
+            self._numpy_module(node, mod.split(".")[1:])
+        if mod.split(".")[0] in ("scipy", "skimage"):
             for a in node.names:
+                self.modules[a.asname or a.name] = f"{mod}.{a.name}"
                 if a.name in LIBRARY_INEXACT:
                     self._flag(node, f"imports {a.name}, which calls np.exp on arrays")
+            if "linalg" in mod.split(".") or any(a.name == "linalg" for a in node.names):
+                self._flag(node, f"imports from {mod} (LAPACK / BLAS)")
         self.generic_visit(node)
 
     def visit_BinOp(self, node: ast.BinOp) -> None:
@@ -253,31 +284,95 @@ class _Scanner(ast.NodeVisitor):
             return parts[::-1]
         return []
 
+    def _numpy_chain(self, node: ast.AST, parts: list[str]) -> bool:
+        """Flag an ``np.<...>`` reference, called or not (``np.power.outer``, ``f = np.exp``)."""
+        rest = parts[1:]
+        if rest[:1] == ["linalg"] or "lstsq" in rest or "polyfit" in rest:
+            self._flag(node, f"np.{'.'.join(rest)} (LAPACK / BLAS)")
+        elif rest[:1] == ["emath"] or rest[:2] == ["lib", "scimath"]:
+            self._flag(node, f"np.{'.'.join(rest)} (np.power, np.log, ... on arrays)")
+        elif rest[0] in BLAS:
+            self._flag(node, f"np.{'.'.join(rest)} (BLAS)")
+        elif rest[0] in self.inexact:
+            self._flag(node, f"np.{'.'.join(rest)} (an inexact ufunc numpy dispatches, or calls one)")
+        else:
+            return False
+        return True
+
+    def visit_Attribute(self, node: ast.Attribute) -> None:
+        parts = self._dotted(node)
+        if parts and parts[0] in self.numpy_names and len(parts) >= 2:
+            if self._numpy_chain(node, parts):
+                return  # the whole chain is one finding
+        elif parts and parts[0] in self.modules:
+            full = [*self.modules[parts[0]].split("."), *parts[1:]]
+            if "linalg" in full:
+                self._flag(node, f"{'.'.join(full)} (LAPACK / BLAS)")
+                return
+            if full[-1] in LIBRARY_INEXACT:
+                self._flag(node, f"{'.'.join(full)} (calls np.exp on arrays inside)")
+                return
+        if node.attr == "dot" or node.attr in DUNDERS:
+            self._flag(node, f".{node.attr} (BLAS or np.power on an array)")
+        self.generic_visit(node)
+
+    def visit_Name(self, node: ast.Name) -> None:
+        full = self.modules.get(node.id, "")
+        if full.split(".")[-1] in LIBRARY_INEXACT:
+            self._flag(node, f"{full} (calls np.exp on arrays inside)")
+
     def visit_Call(self, node: ast.Call) -> None:
         parts = self._dotted(node.func)
-        if parts and parts[0] in self.numpy_names and len(parts) >= 2:
-            if parts[1] == "linalg":
-                self._flag(node, "np.linalg (LAPACK / BLAS)")
-            elif len(parts) == 2 and parts[1] in BLAS:
-                self._flag(node, f"np.{parts[1]} (BLAS)")
-            elif len(parts) == 2 and parts[1] in self.inexact:
-                self._flag(node, f"np.{parts[1]} (an inexact ufunc numpy dispatches, or calls one)")
-            elif len(parts) == 2 and parts[1] == "einsum" and any(k.arg == "optimize" for k in node.keywords):
+        if parts[:1] and parts[0] in self.numpy_names and parts[1:] == ["einsum"]:
+            if any(k.arg == "optimize" for k in node.keywords):
                 self._flag(node, "np.einsum with optimize (may call BLAS through tensordot)")
-        elif parts and parts[0] in self.linalg_names:
-            self._flag(node, "linalg (LAPACK / BLAS)")
-        elif parts and parts[0] == "scipy" and "linalg" in parts:
-            self._flag(node, "scipy.linalg (LAPACK / BLAS)")
-        elif parts and parts[0] in ("scipy", "ndimage", "skimage") and parts[-1] in LIBRARY_INEXACT:
-            self._flag(node, f"{parts[-1]} (calls np.exp on arrays inside)")
-        elif isinstance(node.func, ast.Attribute) and node.func.attr in ("dot", "__matmul__", "__pow__"):
-            self._flag(node, f".{node.func.attr}() (BLAS or np.power on an array)")
+        elif parts == ["pow"] and not all(_scalar_evident(a) for a in node.args):
+            self._flag(node, "pow() (np.power on an array)")
+        elif parts[:1] == ["operator"] and parts[1:2] in (["pow"], ["matmul"], ["ipow"], ["imatmul"]):
+            self._flag(node, f"operator.{parts[1]} (np.power or BLAS on an array)")
         self.generic_visit(node)
 
 
+MAPPED = {"hdabench.loaders": "loaders", "hdabench.baselines": "baselines", "hdabench.metrics": "metrics",
+          "hdabench.leaderboard": "leaderboard"}  # fmt: skip
+
+
+def _module_file(name: str) -> Path | None:
+    """The file of one of our modules (``hdabench.loaders.x`` lives in ``loaders/x.py``)."""
+    parts = name.split(".")
+    for prefix, folder in MAPPED.items():
+        if name == prefix or name.startswith(prefix + "."):
+            parts = [folder, *name[len(prefix) + 1 :].split(".")] if name != prefix else [folder]
+            break
+    for cand in (ROOT.joinpath(*parts).with_suffix(".py"), ROOT.joinpath(*parts, "__init__.py")):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _imports(path: Path) -> set[Path]:
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("hdabench"):
+            names = [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
+        for n in names:
+            f = _module_file(n) if n.startswith("hdabench") else None
+            if f is not None:
+                out.add(f)
+    return out
+
+
 def path_files() -> list[Path]:
-    """The modules on the path of a suite's bits."""
-    return sorted({p for g in PATH_GLOBS for p in ROOT.glob(g)})
+    """The modules on the path of a suite's bits: those of :data:`PATH_GLOBS` and every one
+    of ours they import, transitively (what they call is on the path too)."""
+    todo = {p for g in PATH_GLOBS for p in ROOT.glob(g)}
+    seen: set[Path] = set()
+    while todo:
+        p = todo.pop()
+        seen.add(p)
+        todo |= _imports(p) - seen
+    return sorted(seen)
 
 
 def scan_source(

@@ -112,7 +112,10 @@ def test_the_path_of_a_suites_bits_calls_nothing_that_dispatches_on_the_cpu():
     )
     stale = sorted(set(bits_scan.ALLOWED) - used)
     assert not stale, f"allowlist entries that match nothing any more (remove them): {stale}"
-    assert len(bits_scan.path_files()) >= 30, "the scan lost the files of the path"
+    files = {p.relative_to(ROOT).as_posix() for p in bits_scan.path_files()}
+    assert len(files) >= 60, "the scan lost the files of the path"
+    # what the listed modules import is on the path too (the closure found truth/dispersion.py)
+    assert {"hdabench/truth/dispersion.py", "hdabench/model/scene.py", "loaders/regions.py"} <= files
 
 
 # the two causes of issue 35 as 0.1.1's code had them, and what else the scan must catch
@@ -138,6 +141,27 @@ CAUGHT = {
     "y = scipy.linalg.solve(a, b)": "scipy.linalg",
     "from scipy.ndimage import gaussian_filter": "gaussian_filter",
     "y = scipy.ndimage.gaussian_filter(a, 2.0)": "gaussian_filter",
+    # what a review found passing the first scan (issue 35)
+    "y = np.power.outer(a, b)": "np.power",
+    "f = np.exp\ny = f(a)": "np.exp",
+    "y = list(map(np.sin, a))": "np.sin",
+    "y = np.emath.power(a, 1.5)": "np.emath",
+    "y = np.lib.scimath.log(a)": "np.lib.scimath",
+    "y = pow(a, 1.5)": "pow()",
+    "y = operator.pow(a, b)": "operator.pow",
+    "y = a.__rpow__(b)": "__rpow__",
+    "y = np.ndarray.dot(a, b)": "np.ndarray.dot",
+    "y = a.__rmatmul__(b)": "__rmatmul__",
+    "y = np.vecdot(a, b)": "np.vecdot",
+    "y = np.convolve(a, b)": "np.convolve",
+    "y = np.cov(a)": "np.cov",
+    "y = np.polyfit(x, a, 2)": "np.polyfit",
+    "from scipy import linalg\ny = linalg.solve(a, b)": "linalg",
+    "from scipy import ndimage as ndi\ny = ndi.gaussian_filter(a, 2.0)": "gaussian_filter",
+    "import scipy.ndimage as snd\ny = snd.gaussian_filter(a, 2.0)": "gaussian_filter",
+    "from skimage.filters import gaussian": "gaussian",
+    "from scipy.special import logsumexp": "logsumexp",
+    "from numpy import *": "import *",
 }
 NOT_CAUGHT = [
     "y = a ** 2 + b ** 0.5 - c ** -1",
@@ -156,12 +180,10 @@ NOT_CAUGHT = [
 
 @pytest.mark.parametrize("code", sorted(CAUGHT))
 def test_the_scan_catches(code):
-    found, _ = bits_scan.scan_source(
-        "example.py", "import numpy\nimport numpy as np\nimport scipy.linalg\n" + code
-    )
+    found, _ = bits_scan.scan_source("example.py", "import numpy\nimport numpy as np\nimport scipy\n" + code)
     assert found, f"the scan missed {code!r}"
     want = CAUGHT[code].lstrip(".").replace("numpy.", "np.")
-    assert want in f"{found[0].what} {found[0].source}".replace("numpy.", "np."), found
+    assert any(want in f"{f.what} {f.source}".replace("numpy.", "np.") for f in found), found
 
 
 @pytest.mark.parametrize("code", NOT_CAUGHT)

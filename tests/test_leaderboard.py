@@ -94,7 +94,8 @@ def test_only_comparable_complete_runs_are_ranked_together(tmp_path):
     titles = [line for line in md.splitlines() if line.startswith("### ")]
     assert len(titles) == 3  # sha a / 2d, sha b / 2d, sha a / lidar
     first = md[md.index(titles[0]) : md.index(titles[1])]
-    rows = [line for line in first.splitlines() if line.startswith("| ") and "rank" not in line]
+    main_table = first.split("\n\n")[1]  # the group's table; its paired comparisons follow it
+    rows = [line for line in main_table.splitlines() if line.startswith("| ") and "rank" not in line]
     assert rows[-1].startswith("| partial | z |") and "not ranked" in first
     assert rows[0].startswith("| 1 | x |") and "| 2 | random | s7 | 1 | seed=7 |" in first
     assert "iou_unsafe ↑" in first and "time_per_mpx_s ↓" in first

@@ -235,3 +235,19 @@ def test_a_held_out_split_is_never_in_distribution() -> None:
     assert held_out("synth-moon-v2", "test-ood-sensor")
     assert not held_out("synth-moon-v2", "test") and not held_out("synth-moon-v2", "val")
     assert not held_out("synth-moon-v1", "test") and not held_out("my-ingested-site", "all")
+
+
+def test_a_seed_variants_held_out_split_is_held_out_too() -> None:
+    """A suite built with another seed is named synth-moon-v2-seed7; its definition is v2's."""
+    from hdabench.harness.record import RunRecord
+    from hdabench.leaderboard.tables import Row
+
+    suite = {"name": "synth-moon-v2-seed7", "sha256": "a" * 64, "split": "test-ood-sun"}
+    suite["built_from"] = "synth-moon-v2"
+    fit = {"name": "synth-moon-v2-seed7", "sha256": "a" * 64, "split": "train"}
+    rec = {"suite": suite, "method": {"name": "learned"}, "model": {"sha256": "m"}, "fitted_on": fit}
+    r = Row({"method": "learned", "split": "test-ood-sun", "suite": "synth-moon-v2-seed7", "p_safe_top1": 0.5,
+             "false_safe_rate": 0.1}, RunRecord.from_dict(rec), "/nonexistent/run")  # fmt: skip
+    _, table = transfer_table([r])
+    (cell,) = next(iter(table.values())).values()
+    assert not cell.in_distribution

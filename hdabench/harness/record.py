@@ -30,6 +30,9 @@ RUN_FILE = "run.json"
 # packages whose versions change rows besides hdabench's own requirements (which are all recorded):
 # the fitted methods' optional extras
 _EXTRA_PACKAGES = ("torch", "torchvision", "torchgeo", "dask", "distributed")
+# always recorded, even where hdabench runs from a checkout with no installed metadata
+_CORE_PACKAGES = ("numpy", "scipy", "rasterio", "opencv-python-headless", "numba", "scikit-image", "pandas",
+                  "pycolmap", "open3d", "scikit-learn")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -254,7 +257,7 @@ def package_versions() -> dict[str, str]:
     hdabench's requirements (numpy, scipy, OpenCV, pycolmap, open3d, scikit-learn, ...) and the
     optional extras that are installed (torch, torchvision, torchgeo, dask)."""
     out = {"python": platform.python_version(), "hdabench": __version__}
-    for name in sorted({*_requirements(), *_EXTRA_PACKAGES}, key=str.lower):
+    for name in sorted({*_CORE_PACKAGES, *_requirements(), *_EXTRA_PACKAGES}, key=str.lower):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:

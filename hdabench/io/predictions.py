@@ -232,7 +232,9 @@ def read_prediction(folder: Path, scene: str, shape: tuple[int, int]) -> ScenePr
         dem_path = _one_of(d, "dem", scene)
         dem = _read_map(dem_path, "DEM", shape) if dem_path is not None else None
     except PredictionError as err:
-        raise PredictionError(f"scene {scene}: {err}") from None
+        text = str(err)  # _one_of's message names the scene already
+        raise PredictionError(text if text.startswith(f"scene {scene}:") else f"scene {scene}: {text}") \
+            from None
     sites = _read_sites(d / "sites.csv")
     try:
         det = validate_detection(Detection(safety=safety, sites=tuple(sites), dem=dem), shape)

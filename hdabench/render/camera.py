@@ -150,7 +150,7 @@ def look_at(
     x /= fixedla.norm3(x)
     y = np.cross(z, x)
     R = np.stack([x, y, z])
-    return R, -fixedla.matvec(R, c)
+    return R, fixedla.matvec(-R, c)
 
 
 def project(
@@ -191,7 +191,7 @@ def rays_through(
     d[..., 2] = 1.0
     d = rows_times(d, Rm)  # rows of R are the camera axes in world coordinates: world dir = R.T @ d
     d /= row_norms(d)
-    return -fixedla.tmatvec(Rm, t), d
+    return fixedla.tmatvec(-Rm, t), d
 
 
 def rows_times(v: NDArray[np.floating], M: NDArray[np.floating]) -> NDArray[np.float64]:

@@ -141,7 +141,7 @@ def render_radiance(
 
     The per-pixel work between and after the two ray casts runs in :mod:`.shading` (the
     same bits as the NumPy expressions it replaced)."""
-    origin = -fixedla.tmatvec(R, t)  # fixedla: no BLAS, the same bits on every CPU
+    origin = fixedla.tmatvec(-np.asarray(R, np.float64), t)  # fixedla: no BLAS, the same bits on every CPU
     d, rays = shading.ray_directions(cam.width, cam.height, cam.cx, cam.cy, cam.fx, cam.fy, R, origin)
     dist = scene.cast_rays(rays)
     s = sun_vector(incidence_deg, azimuth_deg)

@@ -66,7 +66,7 @@ class Pose:
     @property
     def centre(self) -> NDArray[np.float64]:
         """Camera centre in the map frame (m)."""
-        return -fixedla.tmatvec(self.R, self.t)  # fixedla: no BLAS, the same bits on every CPU
+        return fixedla.tmatvec(-self.R, self.t)  # fixedla: no BLAS, the same bits on every CPU
 
 
 def glide_poses(
@@ -106,5 +106,5 @@ def navigation_estimate(poses: list[Pose], approach: GlideApproach, rng: np.rand
         ang = fixedla.norm3(rot)
         dR = _axis_angle(rot, ang) if ang > 0 else np.eye(3)
         R = fixedla.matmul3(dR, p.R)
-        out.append(Pose(R, -fixedla.matvec(R, c), p.time_s))
+        out.append(Pose(R, fixedla.matvec(-R, c), p.time_s))
     return out

@@ -8,8 +8,10 @@ as unsafe (the terrain there is unknown).
 Two estimators are provided:
 
 * :func:`p_safe_map` — every aim point at once, by discrete convolution of the safe
-  mask with a sampled, normalised Gaussian (scipy ``gaussian_filter``, truncated at
-  4 sigma, zero outside the grid). Exact for the pixel-sampled Gaussian.
+  mask with a sampled, normalised Gaussian (scipy's ``gaussian_filter`` as
+  :mod:`hdabench.util.fixedfilters` gives it, the same bits on every CPU: the generator
+  keeps or redraws a scene by it; truncated at 4 sigma, zero outside the grid). Exact for
+  the pixel-sampled Gaussian.
 * :func:`p_safe_at` — one aim point by fixed-seed Monte Carlo (``n`` samples,
   standard error <= 0.5/sqrt(n)), the estimator the metrics use per site.
 """
@@ -18,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import gaussian_filter
 
 from hdabench.util.errors import InputError
+from hdabench.util.fixedfilters import gaussian_filter  # scipy's, with the kernel's exp CPU-independent
 
 
 def _check(gsd_m: float, sigma_m: float) -> None:

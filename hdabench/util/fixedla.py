@@ -30,12 +30,20 @@ Matrix = Sequence[Sequence[float]]
 
 
 def fma(a: float, b: float, c: float) -> float:
-    """``a * b + c`` rounded once (IEEE 754 fusedMultiplyAdd): ``math.fma`` on Python >= 3.13,
-    else exact rational arithmetic rounded by ``float()`` (correctly rounded too)."""
-    f = getattr(math, "fma", None)
-    if f is not None:
-        return float(f(a, b, c))
-    return float(Fraction(a) * Fraction(b) + Fraction(c))
+    """``a * b + c`` rounded once (IEEE 754 fusedMultiplyAdd), by exact rational arithmetic
+    rounded by ``float()`` (correctly rounded), the same on every Python version. Where IEEE
+    gives what plain arithmetic gives, plain arithmetic answers: a non-finite operand (NaN,
+    infinity) and an exact zero (whose sign then follows IEEE's rules); an overflow is the
+    infinity of its sign."""
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return a * b + c
+    exact = Fraction(a) * Fraction(b) + Fraction(c)
+    if exact == 0:
+        return a * b + c
+    try:
+        return float(exact)
+    except OverflowError:
+        return math.inf if exact > 0 else -math.inf
 
 
 def _rows(m: ArrayLike) -> list[list[float]]:
@@ -82,16 +90,18 @@ def norm3(v: ArrayLike) -> float:
 
 
 def matvec(m: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
-    """``M @ v`` for a C-ordered ``M`` (OpenBLAS Haswell ``dgemv``, transposed in column-major
-    terms): row i is ``fma(m_i2, v2, fma(m_i0, v0, m_i1 v1))``."""
+    """``M @ v`` as numpy computed it for a C-ordered ``M`` (OpenBLAS Haswell ``dgemv``,
+    transposed in column-major terms): row i is ``fma(m_i2, v2, fma(m_i0, v0, m_i1 v1))``.
+    (numpy hands an F-ordered ``M`` to another kernel; this is the C-ordered one's answer.)"""
     rows, x = _rows(m), _vec(v)
-    return np.array([fma(r[2], x[2], fma(r[0], x[0], r[1] * x[1])) for r in rows])
+    # + 0.0: BLAS adds into a zeroed output, so a zero result is +0
+    return np.array([fma(r[2], x[2], fma(r[0], x[0], r[1] * x[1])) + 0.0 for r in rows])
 
 
 def tmatvec(m: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
     """``M.T @ v`` (OpenBLAS Haswell ``dgemv``, not transposed): ``(m_0i v0 + m_1i v1) + m_2i v2``."""
     rows, x = _rows(m), _vec(v)
-    return np.array([(rows[0][i] * x[0] + rows[1][i] * x[1]) + rows[2][i] * x[2] for i in range(3)])
+    return np.array([((rows[0][i] * x[0] + rows[1][i] * x[1]) + rows[2][i] * x[2]) + 0.0 for i in range(3)])
 
 
 def matmul3(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
@@ -100,7 +110,7 @@ def matmul3(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     ra, rb = _rows(a), _rows(b)
     return np.array(
         [
-            [fma(ra[i][2], rb[2][j], fma(ra[i][1], rb[1][j], ra[i][0] * rb[0][j])) for j in range(3)]
+            [fma(ra[i][2], rb[2][j], fma(ra[i][1], rb[1][j], ra[i][0] * rb[0][j])) + 0.0 for j in range(3)]
             for i in range(3)
         ]
     )
@@ -157,11 +167,13 @@ def _sum_products(xs: list[float], ys: list[float]) -> float:
 
 
 def inv3(m: ArrayLike) -> NDArray[np.float64]:
-    """Inverse of a 3 x 3 matrix as ``np.linalg.inv`` computed it with OpenBLAS's Haswell
-    (and SSE3) kernels: LU with partial pivoting (:func:`_lu`), then for each column of the
-    permuted identity a forward substitution with L and a backward one with U, each
-    unknown times the reciprocal of its diagonal (LAPACK ``getrs`` as OpenBLAS's ``trsm``
-    kernels do it). Raises ``ZeroDivisionError`` for a singular matrix."""
+    """Inverse of a 3 x 3 matrix by LU with partial pivoting (:func:`_lu`), then for each
+    column of the permuted identity a forward substitution with L and a backward one with U,
+    each unknown times the reciprocal of its diagonal (LAPACK ``getrs`` as OpenBLAS's
+    ``trsm`` kernels do it). For the pad layout's matrices (a column of ones and integer
+    offsets) this is bit for bit what ``np.linalg.inv`` computed with OpenBLAS's Haswell and
+    SSE3 kernels (checked on all 760,808 of them); for other matrices it is an inverse to
+    rounding, not those kernels' bits. Raises ``ZeroDivisionError`` for a singular matrix."""
     lu, piv = _lu(_rows(m))
     n = 3
     x = [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]
