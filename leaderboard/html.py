@@ -45,6 +45,7 @@ from hdabench.leaderboard.tables import (
     changed_params,
     group_sha256,
     is_partial,
+    paired_html,
 )
 from hdabench.leaderboard.transfer import model_card, render_transfer_html
 from hdabench.util.errors import IntegrityError
@@ -383,7 +384,7 @@ def render_html(rows: list[Row], out: str | Path | None = None, gallery: str | N
                 "95 % interval over scenes; where two methods' intervals overlap, this split does not show "
                 "that they differ.</p>"
             )
-        body.append(_table(g, defs, cis))
+        body.append(_table(g, defs, cis) + paired_html(g))
         if any(is_partial(r) for r in g):
             body.append("<p><em>partial runs (a subset of the split) are listed last and not ranked</em></p>")
         if any(bits_differ(r, g) for r in g):

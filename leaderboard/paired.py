@@ -115,6 +115,26 @@ def describe(p: Paired | None) -> str:
     return f"{p.diff:+.3f} [{p.lo:+.3f}, {p.hi:+.3f}], p {p.p:.3g} (n {p.n})"
 
 
+def render_html(rows: list[Any], metric: str, pairs: list[Paired | None]) -> str:
+    """The comparisons of one group as an HTML table ('' for fewer than two runs)."""
+    import html
+
+    if len(rows) < 2:
+        return ""
+    body = []
+    for i, p in enumerate(pairs):
+        a, b = rows[i], rows[i + 1]
+        names = f"{a.get('method')} ({Path(a.path).name}) − {b.get('method')} ({Path(b.path).name})"
+        sep = "yes" if p is not None and p.p < ALPHA else "no"
+        body.append(f"<tr><td>{html.escape(names)}</td><td>{html.escape(describe(p))}</td><td>{sep}</td></tr>")
+    return (
+        f"<p class='note'>Paired comparisons of adjacent ranks on {html.escape(metric)}: difference, 95 % "
+        "paired bootstrap interval, sign-flip permutation p; a shared rank where p &gt;= 0.05.</p>"
+        "<table class='paired'><thead><tr><th>runs</th><th>difference</th><th>separated</th></tr></thead>"
+        f"<tbody>{''.join(body)}</tbody></table>"
+    )
+
+
 def render_md(rows: list[Any], metric: str, pairs: list[Paired | None]) -> str:
     """The comparisons of one group as a Markdown table (''  for fewer than two runs)."""
     if len(rows) < 2:

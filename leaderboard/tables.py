@@ -309,6 +309,12 @@ def ranked(g: list[Row]) -> tuple[str, list[Row], list[paired.Paired | None], li
     return metric, done, pairs, paired.shared_ranks(pairs)
 
 
+def paired_html(g: list[Row]) -> str:
+    """A group's paired comparisons of adjacent ranks, as HTML."""
+    metric, done, pairs, _ = ranked(g)
+    return paired.render_html(done, metric, pairs)
+
+
 def _table_rows(g: list[Row], defs: list[hda_v1.MetricDef]) -> list[list[str]]:
     _, done, _, ranks = ranked(g)
     rank_of = {id(r): k for r, k in zip(done, ranks, strict=True)}
