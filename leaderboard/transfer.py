@@ -20,7 +20,7 @@ from typing import Any
 from hdabench.datasets.catalog import get_suite
 from hdabench.datasets.split_defs import DrawnSuiteDef
 from hdabench.leaderboard.stats import bootstrap_ci
-from hdabench.leaderboard.tables import Row, changed_params, is_partial
+from hdabench.leaderboard.tables import SPLIT_ORDER, Row, changed_params, is_partial
 from hdabench.util.errors import InputError
 
 CELL_METRICS = ("p_safe_top1", "false_safe_rate")
@@ -63,6 +63,17 @@ def held_out(suite: str, split: str) -> bool:
     return any(s.name == split and bool(s.held_out) for s in d.splits)
 
 
+def split_rank(suite: str, split: str) -> int:
+    """Where ``split`` comes in the suite's own order of splits (its catalog definition's; for
+    other suites test, val, train, all); unknown splits last."""
+    try:
+        d = get_suite(suite)
+        order = [s.name for s in d.splits] if isinstance(d, DrawnSuiteDef) else list(SPLIT_ORDER)
+    except InputError:
+        order = list(SPLIT_ORDER)
+    return order.index(split) if split in order else len(order)
+
+
 def _column(r: Row) -> str:
     track = (r.run.track if r.run else None) or "2d"
     tail = "" if track == "2d" else f", {track}"
@@ -79,12 +90,13 @@ def _row_label(r: Row, fit: dict[str, Any]) -> str:
 def transfer_table(rows: list[Row]) -> tuple[list[str], dict[str, dict[str, Cell]]]:
     """(columns, row label -> column -> :class:`Cell`).
 
-    Columns come in a fixed order: the suites some method was fitted on first (their
-    in-distribution cells), then the others; within each group, by the first finish time
-    and then by name, so runs finished within one second still print the same table.
+    Columns come in a fixed order: the suites some method was fitted on first, then the
+    others, by name; within a suite, in the suite's own split order (its definition's:
+    train, val, test, then the held-out splits; else test, val, train, all), then by track.
     """
     table: dict[str, dict[str, Cell]] = {}
-    first: dict[str, tuple[bool, str]] = {}  # column -> (no in-distribution cell, earliest finish)
+    first: dict[str, tuple[bool, str, int, str]] = {}  # column -> its sort key
+    fitted_on = {r.run.fitted_suite().get("sha256") for r in rows if r.run is not None and r.run.model}
     fitted = [(r, r.run) for r in rows if r.run is not None and r.run.model and not is_partial(r)]
     for r, run in sorted(fitted, key=lambda pair: (str(pair[1].finished or ""), str(pair[0].path))):
         col = _column(r)
@@ -94,10 +106,10 @@ def transfer_table(rows: list[Row]) -> tuple[list[str], dict[str, dict[str, Cell
         # in-distribution: the suite it was fitted on, on a split that holds nothing out
         definition = str(run.suite.built_from or run.suite.name)  # a seed variant's is its definition's
         same = fit.get("sha256") == run.suite.sha256 and not held_out(definition, str(r.get("split", "")))
-        away, seen = first.get(col, (True, str(run.finished or "")))
-        first[col] = (away and not same, seen)
+        split = str(r.get("split", ""))
+        first[col] = (run.suite.sha256 not in fitted_on, run.suite.name, split_rank(definition, split), col)
         table.setdefault(_row_label(r, fit), {})[col] = Cell(values, intervals, same, r.path)
-    cols = sorted(first, key=lambda c: (*first[c], c))
+    cols = sorted(first, key=lambda c: first[c])
     return cols, table
 
 

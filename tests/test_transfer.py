@@ -251,3 +251,14 @@ def test_a_seed_variants_held_out_split_is_held_out_too() -> None:
     _, table = transfer_table([r])
     (cell,) = next(iter(table.values())).values()
     assert not cell.in_distribution
+
+
+def test_transfer_columns_follow_the_suites_split_order() -> None:
+    """(issue 36) not the order the runs finished in."""
+    from hdabench.leaderboard.transfer import split_rank
+
+    order = sorted(["test-ood-sensor", "val", "test-ood-sun", "test", "test-ood-terrain"],
+                   key=lambda s: split_rank("synth-moon-v2", s))  # fmt: skip
+    assert order == ["val", "test", "test-ood-terrain", "test-ood-sun", "test-ood-sensor"]
+    assert split_rank("synth-moon-v1", "test") < split_rank("synth-moon-v1", "val")
+    assert split_rank("my-site", "all") == 3 and split_rank("my-site", "odd") == 4
