@@ -8,6 +8,7 @@ import io
 import json
 from pathlib import Path
 
+from hdabench.leaderboard.paired import of_oracle
 from hdabench.leaderboard.tables import (
     TIMES,
     GroupKey,
@@ -60,10 +61,12 @@ def _csv(groups: dict[GroupKey, list[Row]]) -> str:
             "vs_next_lo",
             "vs_next_hi",
             "vs_next_p",
+            "primary_of_oracle",
         ]
     )
     for key, g in groups.items():
         metric, done, pairs, ranks = ranked(g)
+        frac = of_oracle(done, metric)
         rank_of = {id(r): k for r, k in zip(done, ranks, strict=True)}
         next_of = {id(r): p for r, p in zip(done, pairs, strict=False)}
         for r in g:
@@ -93,6 +96,7 @@ def _csv(groups: dict[GroupKey, list[Row]]) -> str:
                     not bits_differ(r, g),
                     "" if part else metric,
                     *vs,
+                    frac.get(id(r), ""),
                 ]
             )
     return buf.getvalue()

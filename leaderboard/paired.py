@@ -108,6 +108,32 @@ def shared_ranks(pairs: list[Paired | None], alpha: float = ALPHA) -> list[int]:
     return ranks
 
 
+def of_oracle(rows: list[Any], metric: str) -> dict[int, float]:
+    """Each run's ``metric`` as a fraction of the group's oracle run's on the same scenes (the
+    mean of the run's per-scene values over the mean of the oracle's, on the scenes both
+    have), by ``id(row)``; empty when the group has no oracle run, or its mean is 0."""
+    oracle = next((r for r in rows if r.get("method") == "oracle"), None)
+    if oracle is None:
+        return {}
+    ref = scene_values(oracle.path, metric)
+    out = {}
+    for r in rows:
+        mine = scene_values(r.path, metric)
+        common = sorted(set(mine) & set(ref))
+        denom = float(np.mean([ref[s] for s in common])) if common else 0.0
+        if denom > 0:
+            out[id(r)] = float(np.mean([mine[s] for s in common])) / denom
+    return out
+
+
+def _fractions_text(rows: list[Any], metric: str) -> str:
+    frac = of_oracle(rows, metric)
+    if not frac:
+        return ""
+    parts = [f"{r.get('method')} ({Path(r.path).name}) {frac[id(r)]:.3f}" for r in rows if id(r) in frac]
+    return f"As a fraction of the oracle's {metric} on the same scenes: " + "; ".join(parts) + "."
+
+
 def describe(p: Paired | None) -> str:
     """``+0.012 [-0.020, 0.044], p 0.41`` (or ``no common scenes``)."""
     if p is None:
@@ -132,6 +158,7 @@ def render_html(rows: list[Any], metric: str, pairs: list[Paired | None]) -> str
         "paired bootstrap interval, sign-flip permutation p; a shared rank where p &gt;= 0.05.</p>"
         "<table class='paired'><thead><tr><th>runs</th><th>difference</th><th>separated</th></tr></thead>"
         f"<tbody>{''.join(body)}</tbody></table>"
+        f"<p class='note'>{html.escape(_fractions_text(rows, metric))}</p>"
     )
 
 
@@ -147,4 +174,7 @@ def render_md(rows: list[Any], metric: str, pairs: list[Paired | None]) -> str:
         sep = "yes" if p is not None and p.p < ALPHA else "no"
         out.append(f"| {a.get('method')} ({Path(a.path).name}) − {b.get('method')} ({Path(b.path).name}) "
                    f"| {describe(p)} | {sep} |")  # fmt: skip
+    frac = _fractions_text(rows, metric)
+    if frac:
+        out += ["", frac]
     return "\n".join(out)

@@ -81,3 +81,8 @@ def test_the_leaderboard_compares_adjacent_ranks(eval_suite: Path, tmp_path: Pat
         lo, d, hi = float(up["vs_next_lo"]), float(up["vs_next_difference"]), float(up["vs_next_hi"])
         assert lo <= d <= hi
     assert min(ranks) == 1 and all(r["primary_metric"] == "p_safe_top1" for r in rows)
+    # each run as a fraction of the oracle's figure on the same scenes
+    assert float(by["oracle"]["primary_of_oracle"]) == 1.0
+    want = float(by["random"]["p_safe_top1"]) / float(by["oracle"]["p_safe_top1"])
+    assert float(by["random"]["primary_of_oracle"]) == pytest.approx(want)
+    assert "As a fraction of the oracle's p_safe_top1 on the same scenes: oracle (default) 1.000" in md
