@@ -18,9 +18,7 @@ with no network. Per group of comparable runs (:mod:`.render`):
 
 from __future__ import annotations
 
-import base64
 import html
-import io
 import json
 import os
 import shlex
@@ -30,6 +28,8 @@ from typing import Any
 import numpy as np
 
 from hdabench.datasets.verify import check_scene_json, check_suite_meta
+from hdabench.leaderboard.figures import png as _png
+from hdabench.leaderboard.reliability import reliability_html
 from hdabench.leaderboard.stats import N_BOOT as N_BOOT  # 0.1's home of the name
 from hdabench.leaderboard.stats import bootstrap_ci
 from hdabench.leaderboard.tables import (
@@ -82,18 +82,6 @@ document.querySelectorAll('table.sortable').forEach(function(t){
   });
 });
 """
-
-
-def _png(fig: Any, jpeg: bool = False) -> str:
-    """A figure as a data URI: PNG (plots), or JPEG (image thumbnails, a tenth of the size)."""
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fmt = "jpeg" if jpeg else "png"
-    extra = {"pil_kwargs": {"quality": 75}} if jpeg else {}
-    fig.savefig(buf, format=fmt, dpi=72 if jpeg else 80, bbox_inches="tight", **extra)
-    plt.close(fig)
-    return f"data:image/{fmt};base64," + base64.b64encode(buf.getvalue()).decode()
 
 
 def _scenes(r: Row) -> Any:
@@ -390,7 +378,8 @@ def render_html(rows: list[Row], out: str | Path | None = None, gallery: str | N
         if any(bits_differ(r, g) for r in g):
             notes = bits_note(g).splitlines()
             body.append("".join(f"<p class='note'>{html.escape(line)}</p>" for line in notes))
-        body.append("<h3>Breakdowns</h3>" + _breakdowns(g))
+        done = [r for r in g if not is_partial(r)]
+        body.append("<h3>Breakdowns</h3>" + _breakdowns(g) + reliability_html(done))
         body.append("<h3>Runs</h3>" + _runs(g, out_dir))
         body.append(_gallery(g, gallery))
     body.append(transfer)

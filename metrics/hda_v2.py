@@ -31,12 +31,18 @@ truth's ``safe``, ``s`` the method's ``safety`` in [0, 1]. Each figure is either
 * ``p_safe_query`` (mean over a scene's queries, then over scenes): divert-limited site
   queries. Per scene ``n_targets`` nominal targets are drawn, seeded by the scene id and
   ``target_seed`` (the same targets for every method), uniformly over the centres whose
-  reach lies on the grid. For each, the centre of highest ``s`` within the lander's
-  ``divert_m`` of the target is chosen (ties: nearest the target, then first in row-major
-  order) and scored by P(safe landing) under the lander's dispersion (fixed-seed Monte
-  Carlo, as hda-v1's ``p_safe_top1``). The reach is ``divert_m`` of the lander profile, or
-  ``default_divert_m`` for a profile without one; it is the reach at the last decision point
-  (the ``landing`` track shrinks it with time). This is the group's primary figure.
+  reach lies on the grid. For each, the harness aims at the centre within the lander's
+  reach of the target where the method's own map, integrated over the lander's dispersion
+  (:func:`hdabench.truth.dispersion.p_safe_map` of ``safety``), is highest: the aim point
+  the method believes safest to land from (ties: nearest the target, then first in
+  row-major order). It is scored by the true P(safe landing) there, the truth's ``safe``
+  integrated over the same dispersion (the pixel-sampled Gaussian, exactly). So the oracle,
+  whose map is the truth, is the best any map can be on every query (choosing by the raw
+  map instead would send a 0/1 map to the nearest safe centre, often a safe region's edge,
+  where the dispersion carries the touchdown off it). The reach is ``divert_m`` of the lander
+  profile, or ``default_divert_m`` for a profile without one; it is the reach at the last
+  decision point (the ``landing`` track shrinks it with time). This is the group's primary
+  figure.
 * ``no_safe_in_reach`` (mean over scenes): the share of targets with no truly safe centre
   within reach, where no method can succeed; a property of the scene, reported, not ranked.
 
@@ -59,7 +65,7 @@ from hdabench.methods.contract import Detection
 from hdabench.metrics.hda_v1 import MetricDef
 from hdabench.model.landers import LanderProfile
 from hdabench.model.scene import FeatureTable, TruthLayers
-from hdabench.truth.dispersion import p_safe_at
+from hdabench.truth.dispersion import p_safe_map
 from hdabench.truth.hazards import HAZARD_NAMES, hazard_classes
 
 VERSION = "hda-v2"
@@ -77,7 +83,11 @@ METRICS = (
 )
 METRIC_NAMES = tuple(m.name for m in METRICS)
 # per-scene counts behind the pooled figures (columns of scenes.csv, not figures)
-COUNTS = ("v2_n_called_safe", "v2_n_false_safe", *(f"v2_fs_n_{h}" for h in HAZARD_NAMES))
+RELIABILITY_BINS = 10  # fixed-width bins of safety for the reliability diagram (counts only)
+COUNTS = (
+    "v2_n_called_safe", "v2_n_false_safe", *(f"v2_fs_n_{h}" for h in HAZARD_NAMES),
+    *(f"v2_rel_{k}_{b}" for k in ("n", "s", "y") for b in range(RELIABILITY_BINS)),
+)  # fmt: skip
 MEAN_OVER_SCENES = ("p_safe_query", "fsr_at_recall_25", "fsr_at_recall_50", "aurc", "brier", "ece",
                     "no_safe_in_reach")  # fmt: skip
 
@@ -92,8 +102,8 @@ class HdaV2Config:
     n_targets: int = 16
     target_seed: int = 0
     default_divert_m: float = 10.0
-    mc_samples: int = 4096
-    mc_seed: int = 0
+    choose_by: str = "safety integrated over the dispersion"  # the query's rule, in the signature
+    p_safe: str = "exact pixel-sampled Gaussian (p_safe_map)"
 
     def signature(self) -> str:
         """Short sha256 of the settings."""
@@ -155,6 +165,20 @@ def ece(s: NDArray[np.floating], y: NDArray[np.bool_], bins: int) -> float:
     return float(np.sum(np.abs(s_b[used] - y_b[used])) / s.size)
 
 
+def reliability_counts(s: NDArray[np.floating], y: NDArray[np.bool_]) -> dict[str, float]:
+    """Per fixed-width bin of ``s`` (10 bins over [0, 1], 1 in the last): the centres, the sum
+    of ``s`` and the safe centres; pooled over a split they draw its reliability diagram."""
+    b = np.minimum((np.asarray(s, np.float64) * RELIABILITY_BINS).astype(np.int64), RELIABILITY_BINS - 1)
+    n = np.bincount(b, minlength=RELIABILITY_BINS)
+    ss = np.bincount(b, weights=s, minlength=RELIABILITY_BINS)
+    yy = np.bincount(b, weights=y.astype(np.float64), minlength=RELIABILITY_BINS)
+    return {
+        **{f"v2_rel_n_{i}": float(n[i]) for i in range(RELIABILITY_BINS)},
+        **{f"v2_rel_s_{i}": float(ss[i]) for i in range(RELIABILITY_BINS)},
+        **{f"v2_rel_y_{i}": float(yy[i]) for i in range(RELIABILITY_BINS)},
+    }
+
+
 def query_targets(
     shape: tuple[int, int], reach_px: float, n: int, seed: int, scene_id: str
 ) -> NDArray[np.int64]:
@@ -203,10 +227,13 @@ def _queries(det: Detection, truth: TruthLayers, lander: LanderProfile, gsd_m: f
              cfg: HdaV2Config) -> dict[str, float]:  # fmt: skip
     reach = query_reach_px(lander, gsd_m, cfg)
     targets = query_targets(truth.safe.shape, reach, cfg.n_targets, cfg.target_seed, scene_id)
+    sigma = lander.dispersion_sigma_m
+    believed = p_safe_map(det.safety, gsd_m, sigma)  # the method's own P(safe landing) at each aim point
+    true_p = p_safe_map(truth.safe, gsd_m, sigma)
     p = []
     for row, col in targets:
-        r, c = choose_in_reach(det.safety, int(row), int(col), reach)
-        p.append(p_safe_at(truth.safe, r, c, gsd_m, lander.dispersion_sigma_m, cfg.mc_samples, cfg.mc_seed))
+        r, c = choose_in_reach(believed, int(row), int(col), reach)
+        p.append(float(true_p[r, c]))
     return {"p_safe_query": float(np.mean(p)), "no_safe_in_reach": no_safe_in_reach(truth, targets, reach)}
 
 
@@ -231,6 +258,7 @@ def score_scene(det: Detection, truth: TruthLayers, rocks: FeatureTable, craters
         "aurc": aurc(s, y),
         "brier": float(np.mean((s - y) ** 2)) if s.size else float("nan"),
         "ece": ece(s, y, cfg.ece_bins),
+        **reliability_counts(s, y),
     }
     out.update(_queries(det, truth, lander, gsd_m, scene_id, cfg))
     return out
@@ -265,6 +293,7 @@ def worst_on_scene(
         "v2_n_called_safe": float(valid.sum()),
         "v2_n_false_safe": float(unsafe.sum()),
         **_class_counts(unsafe, classes),
+        **{c: 0.0 for c in COUNTS if c.startswith("v2_rel_")},  # no map: nothing in the diagram
     }
 
 

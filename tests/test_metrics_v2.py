@@ -192,5 +192,37 @@ def test_eval_with_hda_v2_beside_hda_v1(eval_suite: Path, tmp_path: Path) -> Non
     plain = evaluate("oracle", str(eval_suite), "test", out=out, log=lambda m: None)
     assert plain.folder.name == "default" and "p_safe_query" not in plain.summary  # opt-in: yesterday's runs
     assert main(["leaderboard", str(out), "--format", "md"]) == 0
+    page = tmp_path / "lb.html"
+    assert main(["leaderboard", str(out), "--format", "html", "--out", str(page)]) == 0
+    text = page.read_text(encoding="utf-8")
+    assert "Reliability (hda-v2)" in text and "alt='reliability diagram" in text
+    from hdabench.leaderboard.reliability import pooled_bins
+
+    bins = pooled_bins(str(folder))
+    assert bins is not None
+    n, s, y = bins  # the oracle's map is 0 or 1: all its centres in the two end bins, each exact
+    assert n[1:-1].sum() == 0 and s[0] == 0 and y[0] == 0 and s[-1] == 1 and y[-1] == 1
+    assert pooled_bins(str(plain.folder)) is None
     with pytest.raises(InputError, match=r"unknown metric group 'hda-v3'.*did you mean"):
         evaluate("oracle", str(eval_suite), "test", out=out, metrics=("hda-v3",), log=lambda m: None)
+
+
+def test_no_map_beats_the_oracle_on_the_site_queries() -> None:
+    """With a dispersion, the oracle (its map the truth) lands where the truth's P(safe
+    landing) is highest in reach: no map does better on any query."""
+    rng = np.random.default_rng(8)
+    safe = np.ones((N, N), bool)
+    for _ in range(12):  # scattered hazards
+        r, c = rng.integers(0, N, 2)
+        safe[max(r - 2, 0) : r + 3, max(c - 2, 0) : c + 3] = False
+    truth = _truth(safe, slope=np.where(safe, 0.0, 20.0))
+    lander = dataclasses.replace(get_lander("nova-c"), divert_m=4.0, dispersion_sigma_m=1.0)
+    cfg = hda_v2.HdaV2Config(n_targets=32)
+
+    def q(m: np.ndarray) -> float:
+        det = Detection(safety=m.astype(np.float32))
+        return hda_v2.score_scene(det, truth, _empty(), _empty(), lander, 0.5, "s-1", cfg)["p_safe_query"]
+
+    best = q(safe.astype(float))
+    others = [q(rng.random((N, N))) for _ in range(10)] + [q(np.ones((N, N))), q(1.0 - safe)]
+    assert best >= max(others) and best > min(others)
