@@ -2,7 +2,7 @@
 sha256 of a second build), every baseline on every test split, ``learned`` fitted on v2's
 train and on v1's, and the goals printed beside their values.
 
-    HDABENCH_DATA=DATA .venv/bin/python benchmarks/bench_v2.py [--out bench-v2] [--rebuild]
+    HDABENCH_DATA=DATA .venv/bin/python benchmarks/bench_v2.py [--out bench-v2] [--rebuild] [--metrics hda-v2]
 
 Runs resume when their results are already in ``--out``; the v2 build resumes in the data
 dir (``--rebuild`` builds it again from nothing into ``--out``/v2-rebuild, timed, and
@@ -36,6 +36,7 @@ SPLITS = ("test", "test-ood-terrain", "test-ood-sun", "test-ood-sensor")
 HELD_OUT = SPLITS[1:]
 METHODS = ("oracle", "random", "shadow", "posada", "learned")
 BUILD_GOAL_S = 600.0
+EXTRA: tuple[str, ...] = ()  # --metrics: groups scored besides hda-v1 (run folders get -GROUP)
 # learned's settings, chosen on v2 [val] only (in distribution), by p_safe_top1 - false_safe_rate
 VAL_CHOICES: tuple[dict[str, float], ...] = (
     {},
@@ -87,7 +88,7 @@ def _choose_on_val(out: Path, workers: int) -> tuple[str, dict[str, float]]:
     for params in VAL_CHOICES:
         name = "val-" + ("-".join(f"{k}{v:g}" for k, v in params.items()) or "defaults")
         s = evaluate(
-            "learned", SUITE, "val", workers, out, run=name, params=params, log=lambda m: None
+            "learned", SUITE, "val", workers, out, run=name, params=params, log=lambda m: None, metrics=EXTRA
         ).summary
         score = s["p_safe_top1"] - s["false_safe_rate"]
         print(f"  {params or 'defaults'!s:<44} {s['p_safe_top1']:.3f} / {s['false_safe_rate']:.3f}")
@@ -101,22 +102,26 @@ def main() -> None:
     ap.add_argument("--out", default="bench-v2", help="results root (resumed)")
     ap.add_argument("--rebuild", action="store_true", help="time a second build from nothing")
     ap.add_argument("--workers", type=int, default=0)
+    ap.add_argument("--metrics", action="append", default=[], help="metric groups besides hda-v1 (hda-v2)")
     a = ap.parse_args()
+    global EXTRA
+    EXTRA = tuple(a.metrics)
     out = Path(a.out)
     _build(out, a.rebuild)
     runs: dict[tuple[str, str], Path] = {}
     for m in METHODS:
         for split in SPLITS:
-            res = evaluate(m, SUITE, split, a.workers, out, run=f"default-{split}", log=lambda msg: None)
+            res = evaluate(m, SUITE, split, a.workers, out, run=f"default-{split}", log=lambda msg: None,
+                           metrics=EXTRA)
             runs[(m, split)] = res.folder
     for split in SPLITS:  # the v1 model on v2: what v2's varied train split buys
         res = evaluate("learned", SUITE, split, a.workers, out, run=f"v1fit-{split}",
-                       fit_suite="synth-moon-v1", log=lambda msg: None)  # fmt: skip
+                       fit_suite="synth-moon-v1", log=lambda msg: None, metrics=EXTRA)  # fmt: skip
         runs[("learned fitted on v1", split)] = res.folder
     name, chosen = _choose_on_val(out, a.workers)
     for split in SPLITS:
         res = evaluate("learned", SUITE, split, a.workers, out, run=f"{name}-{split}", params=chosen,
-                       log=lambda msg: None)  # fmt: skip
+                       log=lambda msg: None, metrics=EXTRA)  # fmt: skip
         runs[("learned, chosen on val", split)] = res.folder
     print(f"learned, chosen on val: {chosen or 'the defaults'}")
     names = [*METHODS, "learned fitted on v1", "learned, chosen on val"]
@@ -133,7 +138,8 @@ def main() -> None:
         cells = []
         for split in SPLITS:
             r = evaluate(
-                m, SUITE, split, a.workers, out, run=f"default-{split}", track="lidar", log=lambda msg: None
+                m, SUITE, split, a.workers, out, run=f"default-{split}", track="lidar", log=lambda msg: None,
+                metrics=EXTRA,
             )
             cells.append(f"{r.summary['p_safe_top1']:.3f} / {r.summary['false_safe_rate']:.3f}")
         print(f"| {m} | " + " | ".join(cells) + " |")

@@ -96,3 +96,30 @@ def test_versions_and_their_parameters() -> None:
         assert det.safety.shape == img.shape and det.safety.min() >= 0.0 and det.safety.max() <= 1.0
         assert det.sites and all(23 <= s.row <= 72 and 23 <= s.col <= 72 for s in det.sites)  # inside
         assert (det.safety[25:35, 35:65] < 0.5).all()  # the shadow
+
+
+AUGMENT = """
+import hashlib
+import numpy as np
+from hdabench.baselines.learned.method import augmented
+img = np.random.default_rng(2).uniform(0.0, 0.3, (96, 96)).astype(np.float32)
+rng = np.random.default_rng(5)
+print("".join(hashlib.sha256(augmented(img, rng).tobytes()).hexdigest()[:16] for _ in range(6)))
+"""
+
+
+def test_augmentation_gives_the_same_bits_whatever_numpy_dispatches() -> None:
+    """(issue 35) ``image ** gamma`` ran numpy's AVX-512 power, so learned's augmented fits
+    scored otherwise on an AVX-512 CPU; through fixedmath they give numpy's baseline bits."""
+    import os
+    import subprocess
+    import sys
+
+    import numpy._core._multiarray_umath as um
+
+    features = " ".join(f for f in um.__cpu_dispatch__ if um.__cpu_features__.get(f))
+    run = [sys.executable, "-c", AUGMENT]
+    here = subprocess.run(run, capture_output=True, text=True, check=True).stdout
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": features}
+    baseline = subprocess.run(run, env=env, capture_output=True, text=True, check=True).stdout
+    assert here == baseline and len(here.strip()) == 96

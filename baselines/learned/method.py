@@ -66,6 +66,7 @@ from hdabench.methods.sites import best_score_sites
 from hdabench.model.landers import get_lander
 from hdabench.model.scene import SceneInput
 from hdabench.truth.dispersion import p_safe_map
+from hdabench.util import fixedmath as fm
 from hdabench.util.errors import InputError
 
 GAMMA = (0.7, 1.4)
@@ -81,7 +82,8 @@ def augmented(image: NDArray[np.floating], rng: np.random.Generator) -> NDArray[
     """One augmented copy of a train image (module docstring, :data:`AUGMENTATION`)."""
     img = np.clip(np.asarray(image, np.float32), 0.0, None)
     p90 = float(np.percentile(img, 90)) or 1.0
-    img = np.asarray(p90 * (img / p90) ** float(rng.uniform(*GAMMA)), np.float32)
+    gamma = np.float32(rng.uniform(*GAMMA))  # fixedmath: numpy's a ** g dispatches on the CPU (issue 35)
+    img = np.asarray(p90 * fm.power(img / np.float32(p90), gamma), np.float32)
     if rng.uniform() < COARSEN_P:
         f = float(rng.uniform(*COARSEN))
         h, w = img.shape
