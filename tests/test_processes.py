@@ -90,13 +90,22 @@ def _dump_and_kill(p: subprocess.Popen[str]) -> str:
     return str(err)
 
 
+def _cmdline(p: psutil.Process) -> str:
+    """A process's command line; "" for one that just exited (a short-lived helper, such as
+    the git call that records the run's commit, can be a zombie for a moment)."""
+    try:
+        return " ".join(p.cmdline())
+    except (psutil.ZombieProcess, psutil.NoSuchProcess, psutil.AccessDenied):
+        return ""
+
+
 def _workers_of(pid: int, timeout: float = 20.0) -> list[psutil.Process]:
     end = time.time() + timeout
     while time.time() < end:
         kids = [
             p
             for p in psutil.Process(pid).children(recursive=True)
-            if "resource_tracker" not in " ".join(p.cmdline())
+            if (cmd := _cmdline(p)) and "resource_tracker" not in cmd
         ]
         if kids:
             return kids
