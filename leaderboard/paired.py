@@ -25,6 +25,7 @@ complete run of the group has it, else hda-v1's ``p_safe_top1``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
@@ -58,15 +59,22 @@ def primary_of(rows: list[dict[str, Any]]) -> str:
 
 def scene_values(path: str, metric: str) -> dict[str, float]:
     """Per-scene values of ``metric`` in a run's ``scenes.csv`` (failed scenes with their worst)."""
-    import pandas as pd
-
     f = Path(path) / "scenes.csv"
     if not f.is_file():
         return {}
-    t = pd.read_csv(f, dtype={"scene": str}, keep_default_na=False, na_values={"": [""]})
+    return dict(_read_values(str(f), f.stat().st_mtime_ns, metric))
+
+
+@functools.lru_cache(maxsize=512)
+def _read_values(file: str, mtime_ns: int, metric: str) -> tuple[tuple[str, float], ...]:
+    """One table's values, read once per version of the file (the Markdown, HTML and CSV of a
+    group, its ranks and its fractions of the oracle all read the same tables)."""
+    import pandas as pd
+
+    t = pd.read_csv(file, dtype={"scene": str}, keep_default_na=False, na_values={"": [""]})
     if metric not in t or "scene" not in t:
-        return {}
-    return {str(s): float(v) for s, v in zip(t["scene"], t[metric], strict=True) if v == v}
+        return ()
+    return tuple((str(s), float(v)) for s, v in zip(t["scene"], t[metric], strict=True) if v == v)
 
 
 def _sign_flip_p(d: np.ndarray, seed: int) -> float:

@@ -27,9 +27,7 @@ recall with no safe centre) are left out of that mean.
 
 from __future__ import annotations
 
-import hashlib
-import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
@@ -39,6 +37,7 @@ from hdabench.methods.contract import Detection
 from hdabench.model.landers import LanderProfile
 from hdabench.model.scene import TruthLayers
 from hdabench.truth.dispersion import p_safe_at
+from hdabench.util.hashing import settings_signature
 
 VERSION = "hda-v1"
 
@@ -81,7 +80,7 @@ class MetricsConfig:
 
     def signature(self) -> str:
         """Short sha256 of the settings."""
-        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+        return settings_signature(self)
 
 
 def worst_case() -> dict[str, float]:

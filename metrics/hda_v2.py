@@ -55,8 +55,7 @@ rates, risks, Brier and ECE; 0 for ``p_safe_query``).
 from __future__ import annotations
 
 import hashlib
-import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,6 +66,7 @@ from hdabench.model.landers import LanderProfile
 from hdabench.model.scene import FeatureTable, TruthLayers
 from hdabench.truth.dispersion import p_safe_map
 from hdabench.truth.hazards import HAZARD_NAMES, hazard_classes
+from hdabench.util.hashing import settings_signature
 
 VERSION = "hda-v2"
 
@@ -107,7 +107,7 @@ class HdaV2Config:
 
     def signature(self) -> str:
         """Short sha256 of the settings."""
-        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+        return settings_signature(self)
 
 
 def _tie_groups(s: NDArray[np.floating], y: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -121,7 +121,10 @@ def _tie_groups(s: NDArray[np.floating], y: NDArray[np.bool_]) -> tuple[NDArray[
 def fsr_at_recall(s: NDArray[np.floating], y: NDArray[np.bool_], recall: float) -> float:
     """False-safe rate of the fewest top-ranked centres that hold ``recall`` of the safe ones
     (module docstring; ties in proportion). NaN when no centre is safe."""
-    tp, fp = _tie_groups(s, y)
+    return _fsr_at_recall(*_tie_groups(s, y), recall)
+
+
+def _fsr_at_recall(tp: NDArray[np.int64], fp: NDArray[np.int64], recall: float) -> float:
     n_safe = int(tp.sum())
     if n_safe == 0:
         return float("nan")
@@ -137,7 +140,10 @@ def fsr_at_recall(s: NDArray[np.floating], y: NDArray[np.bool_], recall: float) 
 
 def aurc(s: NDArray[np.floating], y: NDArray[np.bool_]) -> float:
     """Area under the risk-coverage curve (module docstring); NaN with no centre."""
-    tp, fp = _tie_groups(s, y)
+    return _aurc(*_tie_groups(s, y))
+
+
+def _aurc(tp: NDArray[np.int64], fp: NDArray[np.int64]) -> float:
     n_g = tp + fp
     n = int(n_g.sum())
     if n == 0:
@@ -249,13 +255,14 @@ def score_scene(det: Detection, truth: TruthLayers, rocks: FeatureTable, craters
     called = s >= cfg.threshold
     false = called & ~y
     classes = hazard_classes(truth, rocks, craters, lander, gsd_m)[valid]
+    groups = _tie_groups(s, y)  # the ranking by safety, once for the three threshold-free figures
     out: dict[str, float] = {
         "v2_n_called_safe": float(called.sum()),
         "v2_n_false_safe": float(false.sum()),
         **_class_counts(false, classes),
-        "fsr_at_recall_25": fsr_at_recall(s, y, 0.25),
-        "fsr_at_recall_50": fsr_at_recall(s, y, 0.50),
-        "aurc": aurc(s, y),
+        "fsr_at_recall_25": _fsr_at_recall(*groups, 0.25),
+        "fsr_at_recall_50": _fsr_at_recall(*groups, 0.50),
+        "aurc": _aurc(*groups),
         "brier": float(np.mean((s - y) ** 2)) if s.size else float("nan"),
         "ece": ece(s, y, cfg.ece_bins),
         **reliability_counts(s, y),

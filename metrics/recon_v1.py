@@ -20,15 +20,14 @@ Suite figures are means over scenes (NaN-skipping), as in ``hda-v1``.
 
 from __future__ import annotations
 
-import hashlib
-import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.metrics.hda_v1 import MetricDef
 from hdabench.model.scene import TruthLayers
+from hdabench.util.hashing import settings_signature
 
 VERSION = "recon-v1"
 
@@ -51,7 +50,7 @@ class ReconConfig:
 
     def signature(self) -> str:
         """Short sha256 of the settings."""
-        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+        return settings_signature(self)
 
 
 def worst_case() -> dict[str, float]:

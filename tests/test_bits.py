@@ -212,9 +212,10 @@ def test_the_inexact_list_comes_from_numpys_dispatch_information():
         assert name in names, name
     for name in ("sqrt", "add", "multiply", "divide", "maximum", "floor", "hypot", "square", "reciprocal"):
         assert name not in names, name
-    # every dispatched ufunc is either reviewed as exact or treated as inexact
-    flagged = {getattr(np, n).__name__ for n in names if isinstance(getattr(np, n), np.ufunc)}
-    assert bits_scan.dispatched_ufuncs() - bits_scan.EXACT <= flagged
+    # a ufunc numpy starts to dispatch is reviewed before it passes: exact, or a known
+    # transcendental (a numpy that dispatches something else fails here, naming it)
+    unreviewed = bits_scan.dispatched_ufuncs() - bits_scan.EXACT - bits_scan.STATIC_INEXACT
+    assert not unreviewed, f"numpy dispatches ufuncs nobody classified: {sorted(unreviewed)}"
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])

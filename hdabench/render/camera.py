@@ -190,7 +190,7 @@ def rays_through(
     d[..., 1] = (np.asarray(v, dtype=np.float64) - cam.cy) / cam.fy
     d[..., 2] = 1.0
     d = rows_times(d, Rm)  # rows of R are the camera axes in world coordinates: world dir = R.T @ d
-    d /= row_norms(d)
+    d /= fixedla.row_norms(d)
     return fixedla.tmatvec(-Rm, t), d
 
 
@@ -200,14 +200,6 @@ def rows_times(v: NDArray[np.floating], M: NDArray[np.floating]) -> NDArray[np.f
     every machine."""
     v = np.asarray(v, np.float64)
     return np.asarray(v[..., 0:1] * M[0] + v[..., 1:2] * M[1] + v[..., 2:3] * M[2], np.float64)
-
-
-def row_norms(v: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Euclidean norms over the last axis (keeping it, length 1): what ``np.linalg.norm(v,
-    axis=-1, keepdims=True)`` computes (``sqrt`` of an ``add.reduce`` of the squares), written
-    out so that no ``np.linalg`` call sits on the path of a suite's bits."""
-    v = np.asarray(v, np.float64)
-    return np.asarray(np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=True)), np.float64)
 
 
 def check_rotation(R: NDArray[np.floating], where: str) -> NDArray[np.float64]:

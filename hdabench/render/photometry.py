@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.render.hapke import HapkeParams, hapke_if
+from hdabench.util import fixedla
 from hdabench.util import fixedmath as fm
 from hdabench.util.errors import InputError
 
@@ -59,7 +60,7 @@ def surface_normals(dem_m: NDArray[np.floating], gsd_m: float) -> NDArray[np.flo
     dz_drow, dz_dcol = np.gradient(np.asarray(dem_m, dtype=np.float64), gsd_m)
     # rows grow southwards: dz/dnorth = -dz/drow
     n = np.stack([-dz_dcol, dz_drow, np.ones_like(dz_dcol)], axis=-1)
-    return n / np.sqrt(np.add.reduce(n * n, axis=-1, keepdims=True))  # np.linalg.norm's own sum
+    return n / fixedla.row_norms(n)
 
 
 def reflectance(

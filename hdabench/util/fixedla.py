@@ -9,8 +9,8 @@ for the shapes and memory layouts the generator used, in plain Python floats, wi
 exactly rounded fused multiply-add where the kernel used one. They were checked bit for bit
 against numpy with ``OPENBLAS_CORETYPE=Haswell``: 3000 random products of each kind, and
 all 760,808 distinct pad matrices of regular 3- to 8-pad landers on rings up to 100 px
-(``tests/test_bits.py`` keeps a smaller check of each, run against numpy when the Haswell
-kernel is the one loaded).
+(``tests/test_fixedla.py`` keeps a smaller check of each against numpy with the Haswell
+kernel forced, where the CPU can run it).
 
 Everything here is for a handful of numbers (a pose, a 3 x 3 solve), not for images:
 per-pixel products are written out as array expressions in a fixed order
@@ -20,13 +20,10 @@ per-pixel products are written out as array expressions in a fixed order
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from fractions import Fraction
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-
-Matrix = Sequence[Sequence[float]]
 
 
 def fma(a: float, b: float, c: float) -> float:
@@ -87,6 +84,15 @@ def norm(v: ArrayLike) -> float:
 def norm3(v: ArrayLike) -> float:
     """Euclidean norm of a 3-vector (:func:`norm`)."""
     return math.sqrt(dot3(v, v))
+
+
+def row_norms(v: ArrayLike) -> NDArray[np.float64]:
+    """Euclidean norms over the last axis of an array of vectors (the axis kept, length 1):
+    what ``np.linalg.norm(v, axis=-1, keepdims=True)`` computes, ``sqrt`` of an ``add.reduce``
+    of the squares (exact ufuncs: no BLAS on that path), written out so that no ``np.linalg``
+    call sits on the path of a suite's bits."""
+    a = np.asarray(v, np.float64)
+    return np.asarray(np.sqrt(np.add.reduce(a * a, axis=-1, keepdims=True)), np.float64)
 
 
 def matvec(m: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:

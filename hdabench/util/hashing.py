@@ -4,7 +4,10 @@ models, method sources and source products are all identified by it."""
 from __future__ import annotations
 
 import hashlib
+import json
+from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 
 def sha256_file(path: str | Path) -> str:
@@ -19,3 +22,9 @@ def sha256_file(path: str | Path) -> str:
 def sha256_bytes(data: bytes) -> str:
     """Hex sha256 of ``data``."""
     return hashlib.sha256(data).hexdigest()
+
+
+def settings_signature(settings: Any) -> str:
+    """Short (16 hex) sha256 of a settings dataclass: its fields as sorted JSON. The signature
+    a metric group's settings carry into every result (``run.json``)."""
+    return hashlib.sha256(json.dumps(asdict(settings), sort_keys=True).encode()).hexdigest()[:16]
