@@ -59,7 +59,7 @@ class IngestOptions:
         """What makes a product's scenes: a rerun with the same key finds them done."""
         return hashlib.sha256(json.dumps({
             "version": __version__, "renderer": RENDERER_VERSION, "sources": sources,
-            "lander": {k: v for k, v in self.lander.to_dict().items() if k != "divert_m"},  # no scene bit
+            "lander": _lander_key(self.lander),
             "definition": self.definition, "tile": self.tile, "overlap": self.overlap,
             "target_gsd_m": self.target_gsd_m, "gsd_m": self.gsd_m, "seed": self.seed,
             "augment": self.terrain.name if self.terrain else None, "n_product": n_product, "sun": sun,
@@ -146,3 +146,15 @@ def plan_product(product: str, opts: IngestOptions) -> ProductPlan:
                 part = [dataclasses.replace(t, col=t.col + shift) for t in part]
             tiles.extend(part)
         return ProductPlan(product, grid, mode, out_gsd, source_gsd, tiles)
+
+
+_NOT_SCENE_BITS = ("divert_m", "divert_accel_m_s2", "divert_dv_m_s")  # the lander's reach: no scene bit
+
+
+def _lander_key(lander: LanderProfile) -> dict[str, Any]:
+    """What of a lander profile makes an ingested scene: everything but its reach, so a profile that
+    gains a reach field keeps finding its scenes done (the ``landing`` track's divert fields and
+    their notes were added after ``divert_m``, whose note stays, as it always was)."""
+    d = {k: v for k, v in lander.to_dict().items() if k not in _NOT_SCENE_BITS}
+    d["sources"] = {k: v for k, v in d["sources"].items() if k not in _NOT_SCENE_BITS[1:]}
+    return d

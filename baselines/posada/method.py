@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from hdabench.baselines.posada import dense, sfm, stages, terrain3d
 from hdabench.baselines.posada.config import PosadaConfig
+from hdabench.baselines.posada.landing import frame_on_grid
 from hdabench.baselines.posada.result import PosadaResult, Terrain3D
 from hdabench.methods.contract import Detection, Site
 from hdabench.model.landers import get_lander
@@ -89,6 +90,7 @@ def run_pipeline(
     cfg: PosadaConfig | None = None,
     terrain: Terrain3D | None = None,
     branches: str = "2d",
+    site_mask: NDArray[np.bool_] | None = None,
 ) -> PosadaResult:
     """Run the pipeline on the scene image; returns all stages with per-stage times.
 
@@ -96,7 +98,7 @@ def run_pipeline(
     ``2d+3d`` frees a cell only where the 2D occupancy grid frees it and the 3D score does
     not call it a hazard (cells the cloud does not cover keep the 2D verdict); ``3d`` frees
     the cells the 3D score calls safe. Sites are then scored with the plane fits.
-    """
+    ``site_mask``: sites only where True (the landing track's reach; the map stays whole)."""
     cfg = cfg or PosadaConfig()
     lander = get_lander(lander_name)
     times: dict[str, float] = {}
@@ -144,6 +146,8 @@ def run_pipeline(
         measured = plane_fit if branches == "3d" or cfg.fuse_site_score == "plane-fit" else None
 
     safety, dist, cands = stages.safety_and_sites(free, img01, usable, r_fp, r_vfde, gsd_m, cfg, measured)
+    if site_mask is not None:
+        cands = stages.safety_and_sites(free & site_mask, img01, usable, r_fp, r_vfde, gsd_m, cfg)[2]
     if terrain is not None and branches == "2d+3d" and cfg.fuse_mode == "veto":
         # the 2D map's free space and candidates, vetoed where the 3D score is low
         s3 = np.where(np.isfinite(terrain.score), terrain.score, 1.0).astype(np.float32)
@@ -193,6 +197,9 @@ class Posada:
     """
 
     version = "6"
+    # seconds per landing-track decision on the reference CPU (2-core AMD EPYC Zen 5; the 2D branch
+    # on one 1024 px frame mapped to a 1024 px grid), measured by benchmarks/goals_landing.py
+    decision_cost_s = 0.3
 
     def __init__(self, **params: Any) -> None:
         version = str(params.pop("version", type(self).version))
@@ -208,9 +215,23 @@ class Posada:
                 self.params.pop(name)
 
     def __call__(self, scene: SceneInput) -> Detection:
+        if scene.landing is not None:
+            return self.decide(scene)
         res = self.run(scene)
         dem = res.terrain.dem if res.terrain is not None else None
         return Detection(safety=res.safety, sites=res.sites, dem=dem)
+
+    def decide(self, scene: SceneInput) -> Detection:
+        """A decision point of the landing track: the 2D branch on the latest frame mapped onto the
+        grid (:mod:`.landing`), sites only on the ground its answer can still reach (with its own
+        latency, ``decision_cost_s`` x the flight factor), centres the frame does not see unsafe."""
+        ctx = scene.landing
+        if ctx is None or not scene.frames:
+            raise InputError(f"scene {scene.id}: posada's landing decision needs the frames so far")
+        image, seen = frame_on_grid(scene.frames[-1], scene.transform, scene.shape, ctx.aim_xyz_m[2])
+        reach = ctx.feasible_mask(scene.shape, self.decision_cost_s * ctx.flight_factor)
+        res = run_pipeline(image, scene.gsd_m, scene.lander, self.config, site_mask=reach & seen)
+        return Detection(safety=np.where(seen, res.safety, 0.0).astype(np.float32), sites=res.sites)
 
     def run(self, scene: SceneInput) -> PosadaResult:
         """Every stage of the pipeline on one scene."""

@@ -27,8 +27,11 @@ def add_parser(sub: Any, quiet: argparse.ArgumentParser) -> None:
         "--track",
         default="2d",
         help="inputs the method may use: the nadir image (2d), or also the descent frames with navigation "
-        "poses (sequence; needs a sequence suite such as synth-moon-descent-v1), or also a lidar DEM (lidar)",
+        "poses (sequence; needs a sequence suite such as synth-moon-descent-v1), or also a lidar DEM "
+        "(lidar), "
+        "or the descent flown in time order with latency, reach and divert cost (landing; docs/methods.md)",
     )
+    _landing_options(e)
     e.add_argument(
         "--lidar",
         default=constants.DEFAULT_LIDAR,
@@ -88,6 +91,38 @@ def add_parser(sub: Any, quiet: argparse.ArgumentParser) -> None:
     )
 
 
+def _landing_options(e: argparse.ArgumentParser) -> None:
+    """The landing track's options."""
+    e.add_argument(
+        "--flight-factor",
+        type=float,
+        metavar="F",
+        help="landing track: a decision's latency is its cost times F, a flight processor's slowness "
+        "against the reference CPU (default 10; 1: as fast as the reference)",
+    )
+    e.add_argument(
+        "--cost",
+        choices=("declared", "wall"),
+        help="landing track: a decision's cost is the method's declared decision_cost_s (default; "
+        "reproducible) or the call's measured wall time (wall; depends on the machine's load)",
+    )
+
+
+def landing_config(args: argparse.Namespace) -> Any:
+    """The landing track's settings from ``--flight-factor`` and ``--cost`` (None when neither is
+    given: the track's defaults, or no landing track)."""
+    if args.flight_factor is None and args.cost is None:
+        return None
+    from dataclasses import replace
+
+    from hdabench.metrics.landing_v1 import LandingConfig
+
+    cfg = LandingConfig()
+    if args.flight_factor is not None:
+        cfg = replace(cfg, flight_factor=float(args.flight_factor))
+    return replace(cfg, cost=args.cost) if args.cost is not None else cfg
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``hdabench eval``; returns the exit code."""
     from hdabench.harness.evaluate import evaluate, format_summary
@@ -115,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             save_predictions=args.save_predictions,
             metrics=tuple(args.metrics),
+            landing=landing_config(args),
         )
     finally:
         progress.close()

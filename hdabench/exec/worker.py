@@ -41,6 +41,16 @@ class SceneOutcome:
 _WORKER: dict[str, Any] = {}
 
 
+class MethodJob:
+    """A scene's work that is more than one call of the method (the ``landing`` track flies a
+    descent and calls it at every decision point): the worker runs ``job.run_with(method)`` in
+    place of ``method(scene)``, timed and caught the same way."""
+
+    def run_with(self, method: Any) -> Any:
+        """Do the job with the worker's method; return the scene's answer."""
+        raise NotImplementedError
+
+
 def worker_init(spec: str, params: dict[str, Any], blob: bytes | None, threads: int) -> None:
     """Load the method once in a pool worker: by ``spec`` and ``params``, or unpickled from
     ``blob`` (a fitted method); numba gets ``threads`` threads."""
@@ -61,7 +71,7 @@ def call_method(method: Any, scene: Any) -> SceneOutcome:
     """``method(scene)``, timed: ``ok`` with the answer, or ``error`` with the reason."""
     t0 = time.perf_counter()
     try:
-        out = method(scene)
+        out = scene.run_with(method) if isinstance(scene, MethodJob) else method(scene)
     except BaseException as err:  # its own failure, sys.exit() and KeyboardInterrupt too: per scene
         dt = time.perf_counter() - t0
         tb = traceback.extract_tb(err.__traceback__)

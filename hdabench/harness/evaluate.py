@@ -33,6 +33,7 @@ from hdabench.exec.start import start_context
 from hdabench.exec.worker import SceneOutcome, worker_init, worker_run
 from hdabench.exec.workpool import WorkerPool
 from hdabench.harness.fitting import fit_plan, fitted_model
+from hdabench.harness.landing.plan import check_flight
 from hdabench.harness.record import (
     MethodRecord,
     RunRecord,
@@ -56,6 +57,8 @@ from hdabench.io.predictions import MethodInfo, PredictionSaver, hardware
 from hdabench.io.scene_io import read_scene
 from hdabench.lidar.profile import get_lidar
 from hdabench.methods.registry import LoadedMethod, load_method
+from hdabench.metrics import landing_v1
+from hdabench.metrics.landing_v1 import LandingConfig
 from hdabench.model.scene import Scene
 from hdabench.util.atomic import write_text_atomic
 from hdabench.util.constants import DEFAULT_TIMEOUT_S
@@ -101,6 +104,7 @@ class RunPlan:
     lidar: str | None
     timeout_s: float | None
     fit_ref: SuiteRef | None = None  # the suite a fitted method is fitted on (None: --model gives it)
+    landing: LandingConfig | None = None  # the landing track's settings (None off it)
 
 
 def evaluate(
@@ -123,6 +127,7 @@ def evaluate(
     fit_suite: str | None = None,
     save_predictions: str | Path | None = None,
     metrics: tuple[str, ...] = (),
+    landing: LandingConfig | None = None,
 ) -> RunResult:
     """Evaluate a method on a suite split; resume an existing run of the same name
     (``retry_failed``: run its failed scenes again instead of keeping their failures).
@@ -140,9 +145,10 @@ def evaluate(
     answer there as ``hdabench-predictions-1`` files (:mod:`hdabench.io.predictions`), which
     ``hdabench score`` scores to the same rows. ``metrics``: metric groups to score besides the
     track's own (``hda-v2``); the run folder's name then ends in ``-GROUP`` for each, so a run
-    scored with more groups never meets one scored with fewer."""
+    scored with more groups never meets one scored with fewer. ``landing``: the landing track's
+    settings (:class:`~hdabench.metrics.landing_v1.LandingConfig`; its defaults when None)."""
     plan = _plan(method_spec, suite, split, workers, out, run, limit, params, track, lidar, timeout_s,
-                 model, fit_suite, metrics)  # fmt: skip
+                 model, fit_suite, metrics, landing)  # fmt: skip
     saver = PredictionSaver.start(save_predictions, _method_info(plan)) if save_predictions else None
     with FolderLock(plan.folder, "run"):
         result = _run(plan, workers, log, progress, retry_failed, model, scheduler, saver)
@@ -154,7 +160,7 @@ def evaluate(
 def _plan(
     method_spec: str, suite: str, split: str, workers: int, out: str | Path, run: str, limit: int | None,
     params: dict[str, Any] | None, track: str, lidar: str, timeout_s: float, model: str | Path | None = None,
-    fit_suite: str | None = None, metrics: tuple[str, ...] = (),
+    fit_suite: str | None = None, metrics: tuple[str, ...] = (), landing: LandingConfig | None = None,
 ) -> RunPlan:  # fmt: skip
     """Check every argument, open the suite and load the method: a :class:`RunPlan`."""
     if not split or not isinstance(split, str):
@@ -178,7 +184,8 @@ def _plan(
     lm = load_method(method_spec, params)
     fitted_on, fit_ref = fit_plan(lm, ref, model, fit_suite)  # refused before anything is written
     extra = extra_groups(tr.groups, metrics)
-    scoring = Scoring.of((*tr.groups, *extra))
+    flight_cfg = check_flight(tr, lm, ref, landing)
+    scoring = Scoring.of((*tr.groups, *extra), {landing_v1.VERSION: flight_cfg} if flight_cfg else None)
     metrics_rec = scoring.record()
     record = RunRecord(
         run=run,
@@ -205,11 +212,11 @@ def _plan(
         hdabench_version=__version__,
     )
     transfer = bool(fitted_on) and fitted_on["sha256"] != ref.meta["sha256"]
-    name = tr.folder(run, lidar) + "".join(f"-{g}" for g in extra)
+    name = tr.folder(run, lidar, flight_cfg) + "".join(f"-{g}" for g in extra)
     name += f"-fit-{fitted_on['name']}" if transfer else ""
     folder = Path(out) / ref.name / lm.name / name
     return RunPlan(lm, ref, tr, ids, partial, scoring, record, folder, lidar if tr.lidar else None,
-                   timeout_s or None, fit_ref)  # fmt: skip
+                   timeout_s or None, fit_ref, flight_cfg)  # fmt: skip
 
 
 def _run(
@@ -314,7 +321,7 @@ def _run_scenes(
                 read_scene(plan.suite.scene_dir(sid), with_frames=plan.track.frames)
             )
             held[sid] = scene
-            yield sid, plan.track.method_input(scene, plan.lm.needs_truth, profile)
+            yield sid, plan.track.method_input(scene, plan.lm.needs_truth, profile, plan.landing)
 
     def done(sid: str, outcome: SceneOutcome) -> None:
         if outcome.status in ("crashed", "timeout"):

@@ -181,7 +181,9 @@ def _track_scene(scene: Scene, lidar: str | None) -> Scene:
     if lidar is None:
         return scene
     seen = get_track("lidar").method_input(scene, False, get_lidar(lidar))
-    return dataclasses.replace(scene, input=seen) if isinstance(seen, SceneInput) else seen
+    if not isinstance(seen, SceneInput):
+        raise InputError(f"scene {scene.id}: lidar track gave a fit a {type(seen).__name__}, not an input")
+    return dataclasses.replace(scene, input=seen)
 
 
 def takes_val(method: Any) -> bool:

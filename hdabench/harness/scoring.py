@@ -10,7 +10,7 @@ A new group is a new module under ``metrics/`` and one entry here.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -18,8 +18,9 @@ import pandas as pd
 
 from hdabench.exec.worker import SceneOutcome
 from hdabench.methods.contract import Detection, MethodOutputError, validate_detection
-from hdabench.metrics import hda_v1, hda_v2, recon_v1
+from hdabench.metrics import hda_v1, hda_v2, landing_v1, recon_v1
 from hdabench.metrics.hda_v1 import MetricDef
+from hdabench.model.flight import FlightLog
 from hdabench.model.landers import get_lander
 from hdabench.model.scene import Scene
 from hdabench.util.atomic import atomic_path
@@ -40,6 +41,7 @@ class MetricGroup:
     aggregate: Callable[[list[dict[str, Any]]], dict[str, float]]
     worst_on: Callable[[Scene, Any], dict[str, float]] | None = None  # a failed scene, when it is at hand
     counts: tuple[str, ...] = ()  # per-scene columns behind pooled figures (not figures themselves)
+    flight: Callable[[FlightLog, Scene, Any], dict[str, float]] | None = None  # scores a flown descent
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -60,6 +62,16 @@ def _hda2(det: Detection, scene: Scene, cfg: Any) -> dict[str, float]:
     return hda_v2.score_scene(det, t, scene.rocks, scene.craters, lander, scene.gsd_m, scene.id, cfg)
 
 
+def _no_detection(det: Detection, scene: Scene, cfg: Any) -> dict[str, float]:
+    raise InputError(
+        f"scene {scene.id}: {cfg.version} scores a flown descent (the landing track), not one answer"
+    )
+
+
+def _landing(flight: FlightLog, scene: Scene, cfg: Any) -> dict[str, float]:
+    return landing_v1.score_flight(flight, scene.truth, get_lander(scene.lander), scene.gsd_m, cfg)
+
+
 def _hda2_worst(scene: Scene, cfg: Any) -> dict[str, float]:
     lander = get_lander(scene.lander)
     return hda_v2.worst_on_scene(scene.truth, scene.rocks, scene.craters, lander, scene.gsd_m, scene.id, cfg)
@@ -74,6 +86,8 @@ GROUPS: dict[str, MetricGroup] = {
                     recon_v1.aggregate),
         MetricGroup(hda_v2.VERSION, hda_v2.METRICS, hda_v2.HdaV2Config(), _hda2, hda_v2.worst_case,
                     hda_v2.aggregate, _hda2_worst, hda_v2.COUNTS),
+        MetricGroup(landing_v1.VERSION, landing_v1.METRICS, landing_v1.LandingConfig(), _no_detection,
+                    landing_v1.worst_case, landing_v1.aggregate, flight=_landing),
     )
 }  # fmt: skip
 PRIMARY = hda_v1.VERSION  # every run is scored with it; its signature is the run's
@@ -86,6 +100,8 @@ def extra_groups(track_groups: tuple[str, ...], asked: tuple[str, ...] | list[st
         if g not in GROUPS:
             known = ", ".join(GROUPS)
             raise InputError(f"unknown metric group {g!r}{did_you_mean(g, list(GROUPS))}; known: {known}")
+        if GROUPS[g].flight is not None and g not in track_groups:
+            raise InputError(f"metric group {g} scores flown descents: use --track landing")
     return tuple(g for g in GROUPS if g in asked and g not in track_groups)
 
 
@@ -101,8 +117,10 @@ class Scoring:
     groups: tuple[MetricGroup, ...]
 
     @classmethod
-    def of(cls, names: tuple[str, ...]) -> Scoring:
-        return cls(tuple(GROUPS[n] for n in names))
+    def of(cls, names: tuple[str, ...], configs: dict[str, Any] | None = None) -> Scoring:
+        """The groups ``names``, each with its registered settings or the one ``configs`` gives."""
+        cfgs = configs or {}
+        return cls(tuple(replace(GROUPS[n], config=cfgs[n]) if n in cfgs else GROUPS[n] for n in names))
 
     def record(self) -> dict[str, Any]:
         """``run.json``'s ``metrics``: the primary group's settings and signature, and the
@@ -112,7 +130,12 @@ class Scoring:
             "version": hda.version, "signature": hda.signature(), "mc_seed": hda.mc_seed,
             "mc_samples": hda.mc_samples, "threshold": hda.threshold,
         }  # fmt: skip
-        others = {g.version: {"signature": g.config.signature()} for g in self.groups[1:]}
+        others = {
+            g.version: {
+                "signature": g.config.signature(), **({"settings": asdict(g.config)} if g.flight else {})
+            }
+            for g in self.groups[1:]
+        }
         if others:
             out["groups"] = others
         return out
@@ -125,8 +148,15 @@ class Scoring:
             out.update(g.worst_on(scene, g.config) if g.worst_on and scene is not None else g.worst())
         return out
 
-    def score(self, det: Detection, scene: Scene) -> dict[str, float]:
-        return {k: v for g in self.groups for k, v in g.score(det, scene, g.config).items()}
+    def score(self, det: Detection, scene: Scene, flight: FlightLog | None = None) -> dict[str, float]:
+        """Every group's metrics of one answer (and of its flight, for the groups that score one)."""
+        out: dict[str, float] = {}
+        for g in self.groups:
+            if g.flight is not None and flight is not None:
+                out.update(g.flight(flight, scene, g.config))
+            else:
+                out.update(g.score(det, scene, g.config))
+        return out
 
 
 def row(scene_id: str, split: str, status: str, reason: str, t: float, shape: tuple[int, int],
@@ -153,14 +183,31 @@ def score_outcome(
     t = outcome.seconds
     if not outcome.ok:
         return row(scene.id, split, "failed", str(outcome.payload), t, scene.shape, cfg.worst(scene))
+    flight = outcome.payload if isinstance(outcome.payload, FlightLog) else None
     try:
-        det = validate_detection(outcome.payload, scene.shape)
+        det = validate_detection(flight.last_detection if flight else outcome.payload, scene.shape)
     except MethodOutputError as err:
         return row(scene.id, split, "failed", f"invalid output: {err}", t, scene.shape, cfg.worst(scene))
-    m = cfg.score(det, scene)
+    m = cfg.score(det, scene, flight)
     if maps_dir is not None:
         save_map(maps_dir / f"{scene.id}.npz", det)
+        if flight is not None:
+            save_flight(maps_dir.parent / "flights" / f"{scene.id}.json", flight)
     return row(scene.id, split, "ok", "", t, scene.shape, m)
+
+
+def save_flight(path: Path, flight: FlightLog) -> None:
+    """A flown descent as JSON (``flights/<scene>.json`` in the run folder): its setup, the
+    final target and every decision (:class:`~hdabench.model.flight.DecisionRecord`)."""
+    import json
+
+    doc = {
+        "format": "hdabench-flight-1", "setup": flight.setup, "aim": list(flight.aim),
+        "final_target": list(flight.final_target), "decisions": [d.to_dict() for d in flight.decisions],
+    }  # fmt: skip
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(doc, indent=1, allow_nan=True))
 
 
 def save_map(path: Path, det: Detection) -> None:

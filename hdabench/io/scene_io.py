@@ -239,10 +239,13 @@ def _write_frames(tmp: Path, scene: Scene) -> dict[str, Any]:
     if scene.true_poses:
         write_model(tmp / "truth_poses", cam, [(p.R, p.t) for p in scene.true_poses], names)
         files += [f"truth_poses/{n}" for n in ("cameras.txt", "images.txt", "points3D.txt")]
-    return {
-        "files": files,
-        "meta": {"count": len(names), "bits": first.bits, "true_poses": bool(scene.true_poses)},
-    }
+    meta: dict[str, Any] = {"count": len(names), "bits": first.bits, "true_poses": bool(scene.true_poses)}
+    times = [fr.time_s for fr in scene.frames]
+    if any(t is not None for t in times):  # scenes whose frames carry no times record what they always did
+        if any(t is None for t in times):
+            raise InputError(f"scene {scene.id}: some descent frames carry a time and some do not")
+        meta["times_s"] = times
+    return {"files": files, "meta": meta}
 
 
 def _read_model(scene_dir: Path, meta: dict[str, Any], sub: str) -> list[Any]:
@@ -266,14 +269,21 @@ def _read_frames(scene_dir: Path, meta: dict[str, Any]) -> tuple[DescentFrame, .
     import cv2
 
     bits = int(fm["bits"])
+    model = _read_model(scene_dir, meta, "frames")
+    times = fm.get("times_s")
+    if times is not None and (not isinstance(times, list) or len(times) != len(model)):
+        raise InputError(
+            f"{scene_dir / 'scene.json'}: frames.times_s must list one time per frame ({len(model)})"
+        )
     frames = []
-    for im, cam in _read_model(scene_dir, meta, "frames"):
+    for k, (im, cam) in enumerate(model):
         path = _verified(scene_dir, meta, f"frames/{im.name}")
         dn = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
         if dn is None or dn.ndim != 2 or dn.shape != (cam.height, cam.width):
             raise InputError(f"{path}: not a single-band {cam.width}x{cam.height} frame")
         image = _from_dn(dn, bits)
-        frames.append(DescentFrame(image=image, K=cam.K, R=im.R, t=im.t, bits=bits))
+        t = None if times is None else times[k]
+        frames.append(DescentFrame(image=image, K=cam.K, R=im.R, t=im.t, bits=bits, time_s=t))
     return tuple(frames)
 
 

@@ -46,11 +46,14 @@ class Detection:
     ``sites``: up to 5 sites, best first.
     ``dem``: optional reconstructed elevation map on the scene grid (m, in the scene's
     map frame, NaN where not reconstructed), scored by the ``recon-v1`` metric group.
+    ``state``: optional, anything picklable: on the ``landing`` track the harness hands it back
+    at the method's next decision point (``SceneInput.landing.state``); elsewhere ignored.
     """
 
     safety: NDArray[np.float32]
     sites: tuple[Site, ...] = ()
     dem: NDArray[np.float32] | None = None
+    state: Any = None
 
 
 class MethodOutputError(Exception):
@@ -89,7 +92,7 @@ def validate_detection(out: Any, shape: tuple[int, int]) -> Detection:
         if not (-0.5 <= row < shape[0] - 0.5 and -0.5 <= col < shape[1] - 0.5):
             raise MethodOutputError(f"site {n} at (row {row:g}, col {col:g}) is outside the {shape} grid")
         sites.append(Site(row, col, score))
-    return Detection(safety=safety, sites=tuple(sites), dem=_validate_dem(out.dem, shape))
+    return Detection(safety=safety, sites=tuple(sites), dem=_validate_dem(out.dem, shape), state=out.state)
 
 
 def _validate_dem(dem: Any, shape: tuple[int, int]) -> NDArray[np.float32] | None:

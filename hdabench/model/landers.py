@@ -46,6 +46,9 @@ class LanderProfile:
         divert_m: optional: how far (m, horizontal) the lander can still move its aim at the
             last hazard-detection decision, the reach of ``hda-v2``'s site queries; None for
             a profile that does not say (the metrics then use their documented default).
+        divert_accel_m_s2: optional: the lateral acceleration (m/s^2) left for a divert in the
+            terminal descent, the reach of the ``landing`` track (:mod:`hdabench.model.flight`).
+        divert_dv_m_s: optional: the ΔV (m/s) budgeted for diverts, charged by the same track.
         sources: a source note for every field above ("assumed" where none exists).
     """
 
@@ -61,14 +64,20 @@ class LanderProfile:
     max_shadow_fraction: float = 0.0
     sources: dict[str, str] = field(default_factory=dict, compare=False, hash=False)
     divert_m: float | None = None
+    divert_accel_m_s2: float | None = None
+    divert_dv_m_s: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form, as recorded in results and scene metadata (an unset optional
-        ``divert_m`` is left out, so records of profiles without it read as before)."""
+        """Plain-data form, as recorded in results and scene metadata (an unset optional field
+        is left out, so records of profiles without it read as before)."""
         out = {f.name: getattr(self, f.name) for f in fields(self)}
-        if out["divert_m"] is None:
-            del out["divert_m"]
+        for name in _OPTIONAL:
+            if out[name] is None:
+                del out[name]
         return out
+
+
+_OPTIONAL = ("divert_m", "divert_accel_m_s2", "divert_dv_m_s")
 
 
 def _profile_from_table(name: str, table: dict[str, Any], origin: str) -> LanderProfile:
@@ -99,16 +108,17 @@ def _profile_from_table(name: str, table: dict[str, Any], origin: str) -> Lander
     if isinstance(frac, bool) or not isinstance(frac, int | float) or not 0.0 <= frac < 1.0:
         raise InputError(f"{where}: max_shadow_fraction must be in [0, 1), got {frac!r}")
     values["max_shadow_fraction"] = float(frac)
-    divert = table.get("divert_m")
-    bad = isinstance(divert, bool) or not isinstance(divert, int | float) or not math.isfinite(divert)
-    if divert is not None and (bad or divert <= 0):
-        raise InputError(f"{where}: divert_m must be a positive number of metres, got {divert!r}")
-    values["divert_m"] = None if divert is None else float(divert)
+    for key, unit in (("divert_m", "metres"), ("divert_accel_m_s2", "m/s^2"), ("divert_dv_m_s", "m/s")):
+        v = table.get(key)
+        bad = isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v)
+        if v is not None and (bad or v <= 0):
+            raise InputError(f"{where}: {key} must be a positive number of {unit}, got {v!r}")
+        values[key] = None if v is None else float(v)
     sources_in = table.get("sources", {})
     if not isinstance(sources_in, dict):
         raise InputError(f"{where}: [sources] must be a table of strings")
     keys: tuple[str, ...] = (*_NUMERIC, "n_pads", "shadow_is_hazard", "max_shadow_fraction")
-    keys += ("divert_m",) if divert is not None else ()
+    keys += tuple(k for k in _OPTIONAL if values[k] is not None)
     sources = {k: str(sources_in.get(k, "assumed")) for k in keys}
     return LanderProfile(
         name=name,

@@ -12,6 +12,7 @@ Conventions: rows grow southwards, columns eastwards; feature positions ``x``
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -20,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hdabench.model.crs import BODIES
+from hdabench.model.flight import LandingContext
 from hdabench.util.errors import InputError
 
 FloatMap = NDArray[np.float32]
@@ -63,6 +65,8 @@ class DescentFrame:
 
     ``K`` is the 3x3 intrinsic matrix in pixels; ``R`` (3x3) and ``t`` (3, metres)
     map scene map coordinates (x east, y north, z up, metres) to the camera frame.
+    ``time_s``: the frame's time (s after the first frame), None where the sequence does not
+    record it (the ``landing`` track needs it: :func:`hdabench.harness.landing.plan.frame_times`).
     """
 
     image: FloatMap
@@ -70,10 +74,15 @@ class DescentFrame:
     R: NDArray[np.float64]
     t: NDArray[np.float64]
     bits: int = 16  # the image holds DN / (2^bits - 1); frames are stored as these DN
+    time_s: float | None = None  # when it was taken (s from the sequence's first frame), where known
 
     def __post_init__(self) -> None:
         if not 1 <= int(self.bits) <= 16:
             raise InputError(f"DescentFrame.bits must be 1..16, got {self.bits}")
+        if self.time_s is not None:
+            if isinstance(self.time_s, bool) or not math.isfinite(float(self.time_s)) or self.time_s < 0:
+                raise InputError(f"DescentFrame.time_s must be finite seconds >= 0, got {self.time_s!r}")
+            object.__setattr__(self, "time_s", float(self.time_s))
         _frozen_array(self, "image", self.image, np.float32, 2)
         for name, shape in (("K", (3, 3)), ("R", (3, 3)), ("t", (3,))):
             arr = _frozen_array(self, name, getattr(self, name), np.float64, len(shape))
@@ -184,6 +193,8 @@ class SceneInput:
     """What a method may see: the scene without truth or feature labels.
 
     ``lander`` names the lander profile the scene is judged for (the task, not truth).
+    ``landing``: on the ``landing`` track, the decision point's guidance state (the frames are
+    then the frames so far, and ``image`` holds no nadir ortho: it is NaN); None elsewhere.
     """
 
     id: str
@@ -196,6 +207,7 @@ class SceneInput:
     frames: tuple[DescentFrame, ...] = ()
     lidar_dem_m: FloatMap | None = None
     lander: str = "nova-c"
+    landing: LandingContext | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not _ID.match(self.id):

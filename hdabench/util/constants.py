@@ -11,7 +11,7 @@ BODY_NAMES = ("moon", "mars", "earth")  # hdabench.model.crs.BODIES
 SPLITS = ("train", "val", "test", "all")  # the usual splits, and "all" of them; a suite may name more
 # (synth-moon-v2's test-ood-*: hdabench/data/suites), checked against the suite when it is opened
 TRUTH_DEFINITIONS = ("pads", "pads-v2", "plane")  # hdabench.truth.compute.DEFINITIONS
-TRACK_NAMES = ("2d", "sequence", "lidar")  # hdabench.harness.tracks.TRACKS
+TRACK_NAMES = ("2d", "sequence", "lidar", "landing")  # hdabench.harness.tracks.TRACKS
 DEFAULT_SUITE = "synth-moon-v1"
 DEFAULT_LIDAR = "alhat-flash-lidar"  # the lidar track's profile unless --lidar names another
 DEFAULT_TIMEOUT_S = 300.0  # per scene; recorded in run.json ("harness")
