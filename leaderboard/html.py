@@ -30,6 +30,7 @@ import numpy as np
 
 from hdabench.datasets.verify import check_scene_json, check_suite_meta
 from hdabench.leaderboard.figures import png as _png
+from hdabench.leaderboard.flights import flights_html
 from hdabench.leaderboard.reliability import reliability_html
 from hdabench.leaderboard.stats import N_BOOT as N_BOOT  # 0.1's home of the name
 from hdabench.leaderboard.stats import bootstrap_ci as bootstrap_ci  # 0.1 import path
@@ -388,7 +389,8 @@ def render_html(rows: list[Row], out: str | Path | None = None, gallery: str | N
         done = [r for r in g if not is_partial(r)]
         body.append("<h3>Breakdowns</h3>" + _breakdowns(g) + reliability_html(done))
         body.append("<h3>Runs</h3>" + _runs(g, out_dir))
-        body.append(_gallery(g, gallery))
+        flights = flights_html(g, gallery) if key.track.startswith("landing") else ""
+        body.append(_gallery(g, gallery) + flights)
     body.append(transfer)
     return (
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>hdabench leaderboard</title>"

@@ -19,8 +19,9 @@ the last of a chain of ties would be told apart on their own (ties are not trans
 rule is the chain's, and says so). The rank printed is that of the first run of its tie
 group (1, 1, 3, ...).
 
-The primary metric is ``p_safe_query`` (hda-v2's divert-limited site queries) where every
-complete run of the group has it, else hda-v1's ``p_safe_top1``.
+The primary metric is ``p_safe_landing`` (landing-v1, the landing track) where every complete
+run of the group has it, else ``p_safe_query`` (hda-v2's divert-limited site queries) where
+every one has that, else hda-v1's ``p_safe_top1``.
 """
 
 from __future__ import annotations
@@ -52,9 +53,11 @@ class Paired:
 
 def primary_of(rows: list[dict[str, Any]]) -> str:
     """The group's primary metric (module docstring)."""
-    values = [r.get("p_safe_query") for r in rows]
-    has = [isinstance(v, int | float) and v == v for v in values]  # v == v: not NaN
-    return "p_safe_query" if rows and all(has) else "p_safe_top1"
+    for name in ("p_safe_landing", "p_safe_query"):
+        values = [r.get(name) for r in rows]
+        if rows and all(isinstance(v, int | float) and v == v for v in values):  # v == v: not NaN
+            return name
+    return "p_safe_top1"
 
 
 def scene_values(path: str, metric: str) -> dict[str, float]:

@@ -33,7 +33,7 @@ from typing import Any
 from hdabench.harness.record import RunRecord, without_own_version
 from hdabench.leaderboard import paired
 from hdabench.leaderboard.intervals import fmt_interval, run_intervals
-from hdabench.metrics import hda_v1, hda_v2, recon_v1
+from hdabench.metrics import hda_v1, hda_v2, landing_v1, recon_v1
 from hdabench.util.errors import InputError
 from hdabench.util.jsonfile import read_json_object
 
@@ -44,7 +44,7 @@ TIMES = (hda_v1.MetricDef("time_per_scene_s", False, float("nan"), "s"),
 
 
 def _ordered(defs: tuple[hda_v1.MetricDef, ...]) -> list[hda_v1.MetricDef]:
-    first = [d for name in (PRIMARY, SAFETY) for d in defs if d.name == name]
+    first = [d for name in ("p_safe_landing", PRIMARY, SAFETY) for d in defs if d.name == name]
     return first + [d for d in defs if d not in first]
 
 
@@ -132,7 +132,7 @@ def _key(r: Row) -> GroupKey:
     lidar = ((r.run.lidar if r.run else None) or {}).get("name")
     seed = (r.run.seeds if r.run else {}).get("suite")
     view = (r.run.truth_view if r.run else None) or "camera"
-    about = [x for x in (lidar, f"{view} truth" if view != "camera" else None) if x]
+    about = [x for x in (lidar, f"{view} truth" if view != "camera" else None, _flight_about(r)) if x]
     return GroupKey(
         str(r.get("suite", "?")),
         suite_identity(r),
@@ -143,6 +143,16 @@ def _key(r: Row) -> GroupKey:
         str((r.run.truth_definition if r.run else None) or ""),
         "" if seed is None else str(seed),
     )
+
+
+def _flight_about(r: Row) -> str | None:
+    """A landing run's flight settings, which make its group (``x10 flight processor, declared
+    cost``); None off the landing track."""
+    groups = (r.run.metrics if r.run else {}).get("groups") or {}
+    s = (groups.get(landing_v1.VERSION) or {}).get("settings")
+    if not s:
+        return None
+    return f"x{float(s['flight_factor']):g} flight processor, {s['cost']} cost"
 
 
 def group_sha256(g: list[Row]) -> str:
@@ -219,7 +229,7 @@ def changed_params(r: Row) -> dict[str, Any]:
     return {k: v for k, v in params.items() if k not in base or base[k] != v}
 
 
-TRACK_ORDER = ("2d", "sequence", "lidar")  # the primary track first
+TRACK_ORDER = ("2d", "sequence", "lidar", "landing")  # the primary track first
 SPLIT_ORDER = ("test", "val", "train", "all")
 
 
@@ -255,6 +265,8 @@ def _metrics_of(g: list[Row]) -> list[hda_v1.MetricDef]:
         defs += list(recon_v1.METRICS)
     if any(hda_v2.VERSION in r.get("metric_groups", ()) for r in g):
         defs += list(hda_v2.METRICS)
+    if any(landing_v1.VERSION in r.get("metric_groups", ()) for r in g):
+        return _ordered(tuple(landing_v1.METRICS) + tuple(defs)) + list(TIMES)
     return _ordered(tuple(defs)) + list(TIMES)
 
 
@@ -307,7 +319,7 @@ def ranked(g: list[Row]) -> tuple[str, list[Row], list[paired.Paired | None], li
     done = [r for r in g if not is_partial(r)]
     metric = paired.primary_of(done)
     pairs = paired.adjacent(done, metric)
-    return metric, done, pairs, paired.shared_ranks(pairs)
+    return metric, done, pairs, paired.shared_ranks(pairs) if done else []  # a group of partial runs only
 
 
 def paired_html(g: list[Row]) -> str:

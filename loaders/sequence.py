@@ -7,13 +7,16 @@ PANGU or SurRender, or flown over a test field) to the scenes of a DEM. ``--pose
 metres, z the DEM's heights. The frames are listed in ``images.txt`` in flight order and
 named as there; they are single-band 8- or 16-bit images (PNG or TIFF) of the camera's
 size. The poses are what a method receives (its navigation estimate); the true poses of a
-flown sequence are not known, so they are not stored as truth.
+flown sequence are not known, so they are not stored as truth. An optional ``times.txt`` beside
+them gives each frame's time (``NAME SECONDS`` per line, ``#`` comments; increasing in flight
+order), which the ``landing`` track needs; the scenes record them relative to the first frame.
 """
 
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
 
 import cv2
@@ -101,7 +104,40 @@ def read_sequence(frames_dir: str | Path, poses_dir: str | Path) -> Sequence:
         image: NDArray[np.float32] = (dn.astype(np.float64) / (2**bits - 1)).astype(np.float32)
         frames.append(DescentFrame(image=image, K=first.K, R=im.R, t=im.t, bits=bits))
         hashes[im.name] = sha256_file(path)
+    if (pdir / TIMES).is_file():
+        times = read_times(pdir / TIMES, names)
+        frames = [replace(f, time_s=t) for f, t in zip(frames, times, strict=True)]
+        hashes[TIMES] = sha256_file(pdir / TIMES)
     return Sequence(tuple(frames), tuple(names), hashes)
+
+
+TIMES = "times.txt"
+
+
+def read_times(path: Path, names: list[str]) -> list[float]:
+    """Each frame's time from ``times.txt`` (module docstring), relative to the first frame (s)."""
+    got: dict[str, float] = {}
+    for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        text = line.split("#", 1)[0].split()
+        if not text:
+            continue
+        try:
+            name, value = text
+            t = float(value)
+        except ValueError:
+            raise InputError(f"{path}:{n}: expected 'NAME SECONDS', got {line.strip()!r}") from None
+        if not math.isfinite(t) or name in got or name not in names:
+            why = "is listed twice" if name in got else "is not in images.txt" if name not in names else ""
+            why = why or f"has no finite time ({value})"
+            raise InputError(f"{path}:{n}: frame {name!r} {why}")
+        got[name] = t
+    missing = [m for m in names if m not in got]
+    if missing:
+        raise InputError(f"{path}: no time for {len(missing)} frame(s), the first {missing[0]!r}")
+    times = [got[m] for m in names]
+    if any(b <= a for a, b in zip(times, times[1:], strict=False)):  # noqa: RUF007
+        raise InputError(f"{path}: the times must increase in the flight order of images.txt")
+    return [t - times[0] for t in times]
 
 
 def frames_seeing(seq: Sequence, x: float, y: float, z: float) -> int:

@@ -131,3 +131,21 @@ def test_frames_need_poses_and_one_product(tmp_path: Path) -> None:
         ingest([dem], tmp_path / "s", frames_dir=frames, log=lambda m: None)
     with pytest.raises(InputError, match="one DEM product"):
         ingest([dem, dem], tmp_path / "s", frames_dir=frames, poses_dir=posedir, log=lambda m: None)
+
+
+def test_times_txt_gives_the_landing_track_its_frame_times(tmp_path: Path) -> None:
+    dem, frames, posedir, _ = _sequence(tmp_path)
+    quiet = {"log": lambda m: None}
+    ingest([dem], tmp_path / "plain", tile=256, frames_dir=frames, poses_dir=posedir, **quiet)
+    with pytest.raises(InputError, match="carry no times"):
+        evaluate("nominal", str(tmp_path / "plain"), "test", 1, tmp_path / "r0", track="landing", **quiet)
+    assert not (tmp_path / "r0").exists()  # refused before anything is written
+    (posedir / "times.txt").write_text("# name seconds\nimg_00.png 100.0\nimg_01.png 101.5\nimg_02.png 103\n")
+    with pytest.raises(InputError, match=r"times.txt: no time for 1 frame\(s\), the first 'img_03.png'"):
+        ingest([dem], tmp_path / "bad", tile=256, frames_dir=frames, poses_dir=posedir, **quiet)
+    (posedir / "times.txt").write_text("img_00.png 100\nimg_01.png 101.5\nimg_02.png 103\nimg_03.png 104.5\n")
+    rep = ingest([dem], tmp_path / "timed", tile=256, frames_dir=frames, poses_dir=posedir, **quiet)
+    si = read_scene_input(tmp_path / "timed" / "scenes" / rep.scenes[0])
+    assert [f.time_s for f in si.frames] == [0.0, 1.5, 3.0, 4.5]
+    res = evaluate("nominal", str(tmp_path / "timed"), "test", 1, tmp_path / "r", track="landing", **quiet)
+    assert res.summary["n_failed"] == 0 and res.summary["on_nominal"] == 1.0

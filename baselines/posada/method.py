@@ -13,6 +13,7 @@ from hdabench.baselines.posada import dense, sfm, stages, terrain3d
 from hdabench.baselines.posada.config import PosadaConfig
 from hdabench.baselines.posada.landing import frame_on_grid
 from hdabench.baselines.posada.result import PosadaResult, Terrain3D
+from hdabench.baselines.probability_sites import dispersion_sites, inside_footprint
 from hdabench.methods.contract import Detection, Site
 from hdabench.model.landers import get_lander
 from hdabench.model.scene import SceneInput
@@ -34,6 +35,9 @@ VERSION_DEFAULTS: dict[str, dict[str, Any]] = {
         "fuse_site_score": "plane-fit",
     },
 }
+# how the landing track's decisions pick sites: posada's own candidates (the thesis' ranking), or
+# the reachable centres of highest dispersion-integrated free space (baselines/probability_sites.py)
+LANDING_SITES = ("pipeline", "dispersion")
 # parameters added in version 6 that versions 3-5 did not have (nor record), with no effect
 # while the dark-region rule is off
 LATER_FIELDS = ("dark_region_frac", "dark_region_px")
@@ -208,11 +212,17 @@ class Posada:
                 f"posada version {version!r} is not available; choose one of {', '.join(VERSION_DEFAULTS)}"
             )
         self.version = version
+        self.landing_sites = str(params.pop("landing_sites", LANDING_SITES[0]))
+        if self.landing_sites not in LANDING_SITES:
+            choices = ", ".join(LANDING_SITES)
+            raise InputError(f"posada landing_sites: one of {choices}, not {self.landing_sites!r}")
         self.config = PosadaConfig.from_params({**VERSION_DEFAULTS[version], **params})
         self.params = self.config.to_dict()
         if self.config.dark_region_frac is None:  # the rule is off: record what versions 3-5 recorded,
             for name in LATER_FIELDS:  # so their runs resume and compare as before version 6
                 self.params.pop(name)
+        if self.landing_sites != LANDING_SITES[0]:  # the default records what runs always recorded
+            self.params["landing_sites"] = self.landing_sites
 
     def __call__(self, scene: SceneInput) -> Detection:
         if scene.landing is not None:
@@ -231,7 +241,13 @@ class Posada:
         image, seen = frame_on_grid(scene.frames[-1], scene.transform, scene.shape, ctx.aim_xyz_m[2])
         reach = ctx.feasible_mask(scene.shape, self.decision_cost_s * ctx.flight_factor)
         res = run_pipeline(image, scene.gsd_m, scene.lander, self.config, site_mask=reach & seen)
-        return Detection(safety=np.where(seen, res.safety, 0.0).astype(np.float32), sites=res.sites)
+        safety = np.where(seen, res.safety, 0.0).astype(np.float32)
+        if self.landing_sites == "pipeline":
+            return Detection(safety=safety, sites=res.sites)
+        lander = get_lander(scene.lander)
+        ok = reach & seen & inside_footprint(scene.shape, lander, scene.gsd_m)
+        sites = dispersion_sites((safety >= 0.5).astype(np.float32), ok, lander, scene.gsd_m)
+        return Detection(safety=safety, sites=sites)
 
     def run(self, scene: SceneInput) -> PosadaResult:
         """Every stage of the pipeline on one scene."""

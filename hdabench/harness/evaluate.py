@@ -184,7 +184,7 @@ def _plan(
     lm = load_method(method_spec, params)
     fitted_on, fit_ref = fit_plan(lm, ref, model, fit_suite)  # refused before anything is written
     extra = extra_groups(tr.groups, metrics)
-    flight_cfg = check_flight(tr, lm, ref, landing)
+    flight_cfg = check_flight(tr, lm, ref, landing, ids)
     scoring = Scoring.of((*tr.groups, *extra), {landing_v1.VERSION: flight_cfg} if flight_cfg else None)
     metrics_rec = scoring.record()
     record = RunRecord(

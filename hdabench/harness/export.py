@@ -152,6 +152,11 @@ def export_suite(
     docstring). The folder appears whole or not at all; an existing export there is replaced,
     any other non-empty folder is refused."""
     tr = get_track(track)
+    if tr.flight:
+        raise InputError(
+            f"the {tr.name} track calls the method during the flown descent, with the guidance state "
+            "of each decision point; its inputs cannot be exported as files (use hdabench eval)"
+        )
     lidar = (lidar or DEFAULT_LIDAR) if tr.lidar else None
     ref = open_suite(suite)
     tr.check_suite(ref.name, ref.meta)

@@ -150,6 +150,8 @@ def score_predictions(
         raise InputError(f"{folder}: no such predictions folder")
     info = read_method(folder)
     track = get_track(info.track)
+    if track.flight:
+        raise InputError(f"{folder}: the {track.name} track is flown by hdabench eval, not scored from files")
     extra = extra_groups(track.groups, metrics)  # an unknown group is refused before anything is read
     ref = open_suite(suite)
     split = _check_target(info, ref, split, folder)

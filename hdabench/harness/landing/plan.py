@@ -11,8 +11,10 @@ real flight), or the navigation poses where a scene has no true ones.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,15 +34,37 @@ def frame_times(scene: Scene) -> tuple[float, ...]:
     own = [f.time_s for f in frames]
     if all(t is not None for t in own):
         return tuple(float(t) for t in own if t is not None)
-    params = scene.provenance.params or {}
-    approach = params.get("approach") if scene.provenance.generator == "hdabench.synth" else None
-    if isinstance(approach, dict) and "duration_s" in approach and params.get("frames") == len(frames):
-        n, d = len(frames), float(approach["duration_s"])
-        return tuple(k / (n - 1) * d for k in range(n))
-    raise InputError(
-        f"scene {scene.id}: its descent frames carry no times, and the landing track plays the descent "
-        "in time order (ingest the sequence with a times.txt beside the poses: NAME SECONDS per line)"
-    )
+    times = _generator_times(scene.provenance.generator, scene.provenance.params or {}, len(frames))
+    if times is None:
+        raise InputError(_NO_TIMES.format(scene.id))
+    return times
+
+
+_NO_TIMES = (
+    "scene {}: its descent frames carry no times, and the landing track plays the descent in time "
+    "order (ingest the sequence with a times.txt beside the poses: NAME SECONDS per line)"
+)
+
+
+def _generator_times(generator: Any, params: dict[str, Any], n: int) -> tuple[float, ...] | None:
+    """The frame times hdabench's descent generator records (evenly spaced over the glide), or None."""
+    approach = params.get("approach") if generator == "hdabench.synth" else None
+    if not (isinstance(approach, dict) and "duration_s" in approach and params.get("frames") == n and n > 1):
+        return None
+    d = float(approach["duration_s"])
+    return tuple(k / (n - 1) * d for k in range(n))
+
+
+def check_times(suite: Any, ids: list[str]) -> None:
+    """Refuse, before anything runs, a suite whose scenes' frames have no times (from each
+    ``scene.json``: ``frames.times_s``, or the generator's recorded glide)."""
+    for sid in ids:
+        meta = json.loads((Path(suite.scene_dir(sid)) / "scene.json").read_text(encoding="utf-8"))
+        fm = meta.get("frames") or {}
+        prov = meta.get("provenance") or {}
+        made = _generator_times(prov.get("generator"), prov.get("params") or {}, int(fm.get("count") or 0))
+        if not fm.get("times_s") and made is None:
+            raise InputError(_NO_TIMES.format(sid))
 
 
 def divert_model(lander: LanderProfile) -> DivertModel:
@@ -113,7 +137,9 @@ def nan_image(shape: tuple[int, int]) -> np.ndarray:
     return np.full(shape, np.nan, np.float32)
 
 
-def check_flight(track: Any, lm: Any, suite: Any, landing: LandingConfig | None) -> LandingConfig | None:
+def check_flight(
+    track: Any, lm: Any, suite: Any, landing: LandingConfig | None, ids: list[str]
+) -> LandingConfig | None:
     """The landing settings of a run, checked before anything is written (None off the landing
     track; settings given for another track are refused): valid values, a lander with a divert
     model, and a declared cost when the cost is ``declared``."""
@@ -125,6 +151,7 @@ def check_flight(track: Any, lm: Any, suite: Any, landing: LandingConfig | None)
         return None
     cfg = landing or LandingConfig()
     check_config(cfg)
+    check_times(suite, ids)
     divert_model(get_lander(str(suite.meta.get("lander") or "nova-c")))
     if cfg.cost == "declared" and getattr(lm.method, "decision_cost_s", None) is None:
         raise InputError(
