@@ -199,3 +199,20 @@ def test_oracle_lands_best_and_a_slow_oracle_never_better(descent: Path, tmp_pat
         if dropped and moved and fl_slow[sid]["final_target"] != fl_fast[sid]["final_target"]:
             lower += fast.loc[sid, "p_safe_landing"] > slow.loc[sid, "p_safe_landing"]
     assert lower >= 1, "the delay dropped no decision that would have moved the target"
+
+
+def test_the_leaderboard_ranks_by_p_safe_landing_and_draws_the_flights(descent: Path, tmp_path: Path) -> None:
+    from hdabench.leaderboard.publish import collect, render
+
+    for name in ("nominal", "posada"):
+        _run(descent, tmp_path / "r", name)
+    page = render(collect([str(tmp_path / "r")]), "html", None, None)
+    assert "landing (x1 flight processor, declared cost)" in page
+    assert "Flights: posada" in page and page.count("<figure><img alt=") >= 2
+    md = render(collect([str(tmp_path / "r")]), "md", None, None)
+    head = next(line for line in md.splitlines() if line.startswith("| rank"))
+    assert head.split("|")[8].strip().startswith("p_safe_landing")
+    with pytest.raises(InputError, match="cannot be exported"):
+        from hdabench.harness.export import export_suite
+
+        export_suite(str(descent), tmp_path / "x", "all", "landing")
