@@ -38,7 +38,7 @@ def timeline_figure(
     tl = Timeline.of(tuple(s["frame_times_s"]), tuple(s["frame_heights_m"]), 0.0)
     divert = DivertModel(s["divert_accel_m_s2"], s["divert_dv_m_s"])
     fy, fx = safety.shape[0] / shape[0], safety.shape[1] / shape[1]
-    fig, (ax, at) = plt.subplots(1, 2, figsize=(10, 4.2), gridspec_kw={"width_ratios": [1, 1.3]})
+    fig, (ax, at) = plt.subplots(1, 2, figsize=(8, 3.4), gridspec_kw={"width_ratios": [1, 1.3]})
     ax.imshow(safety, cmap="RdYlGn", vmin=0, vmax=255)
     rr, cc = np.mgrid[0 : safety.shape[0], 0 : safety.shape[1]]
     rows, cols = (rr + 0.5) / fy - 0.5, (cc + 0.5) / fx - 0.5
@@ -68,7 +68,7 @@ def timeline_figure(
                 solid_capstyle="butt", label=d["outcome"])  # fmt: skip
     for x, name in ((s["commit_s"], "commit"), (s["touchdown_s"], "touchdown")):
         at.axvline(x, color="black", ls=":", lw=0.8)
-        at.text(x, at.get_ylim()[1] * 0.95, name, fontsize=8, rotation=90, va="top")
+        at.text(x, at.get_ylim()[1] * 0.95, name, fontsize=8, rotation=90, va="top", ha="right")
     handles, labels = at.get_legend_handles_labels()
     keep = dict(zip(labels, handles, strict=True))
     at.legend(keep.values(), keep.keys(), fontsize=8, loc="upper right")
@@ -101,7 +101,7 @@ def flights_html(g: list[Any], method: str | None = None) -> str:
             safety, shape = z["safety"], (int(z["shape"][0]), int(z["shape"][1]))
         gsd = _gsd(r, f.stem)
         fig = timeline_figure(flight, safety, shape, str(lander), gsd, f"{r['method']}: {f.stem}")
-        cards.append(f"<figure><img alt='{html.escape(f.stem)}' src='{png(fig)}'></figure>")
+        cards.append(f"<figure><img alt='{html.escape(f.stem)}' src='{png(fig, jpeg=True)}'></figure>")
     name = html.escape(f"{r['method']} / {Path(r.path).name}")
     return f"<h4>Flights: {name}</h4><div class='gallery'>" + "".join(cards) + "</div>" if cards else ""
 
