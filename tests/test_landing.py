@@ -216,3 +216,18 @@ def test_the_leaderboard_ranks_by_p_safe_landing_and_draws_the_flights(descent: 
         from hdabench.harness.export import export_suite
 
         export_suite(str(descent), tmp_path / "x", "all", "landing")
+
+
+def test_the_cli_flies_a_descent_as_a_user_would(
+    descent: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hdabench.cli import main
+
+    argv = ["eval", "nominal", "--suite", str(descent), "--split", "all", "--track", "landing",
+            "--flight-factor", "2", "--out", str(tmp_path / "r"), "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    assert [p.name for p in (tmp_path / "r").glob("*/nominal/*/flights")] == ["flights"]
+    assert [p.name for p in (tmp_path / "r").glob("*/nominal/*")] == ["default-landing-x2"]
+    assert main(["eval", "nominal", "--suite", str(descent), "--track", "2d", "--cost", "wall", "--quiet",
+                 "--out", str(tmp_path / "r")]) == 2  # fmt: skip
+    assert "--track landing" in capsys.readouterr().err
