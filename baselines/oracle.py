@@ -55,8 +55,9 @@ class Oracle:
         if ctx is None:
             raise InputError(f"scene {scene.id}: no decision point to answer")
         p = ctx.state
-        if p is None:  # the estimator's map (its default draws: landing-v1's), once per flight
-            p = p_safe_at_pixels(scene.truth.safe, scene.gsd_m, get_lander(scene.lander).dispersion_sigma_m)
+        if p is None:  # the scoring estimator's map (landing-v1's draws, from the context), once per flight
+            sigma = get_lander(scene.lander).dispersion_sigma_m
+            p = p_safe_at_pixels(scene.truth.safe, scene.gsd_m, sigma, ctx.mc_samples, ctx.mc_seed)
         ok = ctx.feasible_mask(scene.shape, self.decision_cost_s * ctx.flight_factor)
         cur = ctx.target
         best = float(np.max(np.where(ok, p, -1.0)))

@@ -99,7 +99,7 @@ def flights_html(g: list[Any], method: str | None = None) -> str:
         flight = json.loads(f.read_text())
         with np.load(m) as z:
             safety, shape = z["safety"], (int(z["shape"][0]), int(z["shape"][1]))
-        gsd = _gsd(r, f.stem)
+        gsd = float(flight["setup"].get("gsd_m") or _gsd(r, f.stem))
         fig = timeline_figure(flight, safety, shape, str(lander), gsd, f"{r['method']}: {f.stem}")
         cards.append(f"<figure><img alt='{html.escape(f.stem)}' src='{png(fig, jpeg=True)}'></figure>")
     name = html.escape(f"{r['method']} / {Path(r.path).name}")

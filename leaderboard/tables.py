@@ -152,7 +152,12 @@ def _flight_about(r: Row) -> str | None:
     s = (groups.get(landing_v1.VERSION) or {}).get("settings")
     if not s:
         return None
-    return f"x{float(s['flight_factor']):g} flight processor, {s['cost']} cost"
+    text = f"x{float(s['flight_factor']):g} flight processor, {s['cost']} cost"
+    default = landing_v1.LandingConfig()
+    every, commit = s.get("decision_every"), s.get("commit_altitude_m")
+    if (every, commit) != (default.decision_every, default.commit_altitude_m):
+        text += f", a decision every {every} frames, commit at {commit} m"
+    return text
 
 
 def group_sha256(g: list[Row]) -> str:

@@ -72,6 +72,7 @@ def test_timeline_brakes_to_rest_at_touchdown() -> None:
     eps = 1e-6  # continuous in height and descent rate at the last frame
     rate_after = (tl.height_at(10.0) - tl.height_at(10.0 + eps)) / eps
     assert rate_after == pytest.approx(v, rel=1e-4)
+    assert Timeline.of(times, heights, 200.0).commit_s == pytest.approx(8.0)  # 400 - 25 t = 200, in the glide
     with pytest.raises(InputError, match="descending"):
         Timeline.of((0.0, 1.0), (100.0, 100.0), 50.0)
 
@@ -129,6 +130,16 @@ def test_bad_settings_and_undeclared_costs_are_refused(descent: Path, tmp_path: 
                  "def method(s):\n    return Detection(safety=np.ones(s.shape, np.float32))\n")  # fmt: skip
     with pytest.raises(InputError, match="decision_cost_s"):
         evaluate(f"{m}:method", str(descent), "all", 1, tmp_path / "r", track="landing", log=lambda s: None)
+    with pytest.raises(InputError, match="prediction files"):
+        evaluate(
+            "nominal",
+            str(descent),
+            "all",
+            1,
+            tmp_path / "r",
+            track="landing",
+            save_predictions=tmp_path / "p",
+        )
     with pytest.raises(InputError, match="--track landing"):
         evaluate("nominal", str(descent), "all", 1, tmp_path / "r", track="sequence", landing=FAST)
     with pytest.raises(InputError, match="flight-factor"):
@@ -207,7 +218,7 @@ def test_the_leaderboard_ranks_by_p_safe_landing_and_draws_the_flights(descent: 
     for name in ("nominal", "posada"):
         _run(descent, tmp_path / "r", name)
     page = render(collect([str(tmp_path / "r")]), "html", None, None)
-    assert "landing (x1 flight processor, declared cost)" in page
+    assert "landing (x1 flight processor, declared cost, a decision every 5 frames, commit at 10.0 m)" in page
     assert "Flights: posada" in page and page.count("<figure><img alt=") >= 2
     md = render(collect([str(tmp_path / "r")]), "md", None, None)
     head = next(line for line in md.splitlines() if line.startswith("| rank"))

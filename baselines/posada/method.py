@@ -202,7 +202,8 @@ class Posada:
 
     version = "6"
     # seconds per landing-track decision on the reference CPU (2-core AMD EPYC Zen 5; the 2D branch
-    # on one 1024 px frame mapped to a 1024 px grid), measured by benchmarks/goals_landing.py
+    # on one 1024 px frame mapped to a 1024 px grid): the 90th percentile of the calls that
+    # benchmarks/goals_landing.py records; landing_sites=dispersion takes twice as long (on val)
     decision_cost_s = 0.3
 
     def __init__(self, **params: Any) -> None:
@@ -223,6 +224,7 @@ class Posada:
                 self.params.pop(name)
         if self.landing_sites != LANDING_SITES[0]:  # the default records what runs always recorded
             self.params["landing_sites"] = self.landing_sites
+            self.decision_cost_s = 2 * type(self).decision_cost_s
 
     def __call__(self, scene: SceneInput) -> Detection:
         if scene.landing is not None:

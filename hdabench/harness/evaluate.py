@@ -147,6 +147,8 @@ def evaluate(
     track's own (``hda-v2``); the run folder's name then ends in ``-GROUP`` for each, so a run
     scored with more groups never meets one scored with fewer. ``landing``: the landing track's
     settings (:class:`~hdabench.metrics.landing_v1.LandingConfig`; its defaults when None)."""
+    if save_predictions and get_track(track).flight:
+        raise InputError(f"--save-predictions: the {track} track's answers are flights, not prediction files")
     plan = _plan(method_spec, suite, split, workers, out, run, limit, params, track, lidar, timeout_s,
                  model, fit_suite, metrics, landing)  # fmt: skip
     saver = PredictionSaver.start(save_predictions, _method_info(plan)) if save_predictions else None

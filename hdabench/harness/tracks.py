@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from hdabench.harness.landing.fly import FlightJob
+from hdabench.harness.landing.fly import FlightJob, UnflownJob
 from hdabench.harness.landing.plan import flight_setup, frame_times
 from hdabench.lidar.profile import LidarProfile, get_lidar
 from hdabench.lidar.simulate import scene_seed, simulate_dem
@@ -73,20 +73,23 @@ class Track:
     def method_input(
         self, scene: Scene, needs_truth: bool, profile: LidarProfile | None,
         landing: LandingConfig | None = None,
-    ) -> Scene | SceneInput | FlightJob:  # fmt: skip
+    ) -> Scene | SceneInput | FlightJob | UnflownJob:  # fmt: skip
         """What the method is handed: the whole scene (the oracle), or the scene's input for
         this track, with the lidar DEM on a lidar track; on a flight track, the flight to fly."""
         if self.flight:
             cfg = landing or LandingConfig()
-            times = frame_times(scene)
+            try:
+                times = frame_times(scene)
+                setup = flight_setup(scene, cfg.decision_every, cfg.commit_altitude_m)
+            except InputError as err:  # this scene cannot be flown: it fails, the run goes on
+                return UnflownJob(str(err))
             frames = tuple(
                 DescentFrame(f.image, f.K, f.R, f.t, f.bits, t)
                 for f, t in zip(scene.frames, times, strict=True)
             )
-            setup = flight_setup(scene, cfg.decision_every, cfg.commit_altitude_m)
             bare = dataclasses.replace(scene.input, frames=())  # the frames travel once, with their times
             whole = dataclasses.replace(scene, input=bare, true_poses=()) if needs_truth else bare
-            return FlightJob(whole, frames, setup, cfg.flight_factor, cfg.cost)
+            return FlightJob(whole, frames, setup, cfg.flight_factor, cfg.cost, cfg.mc_samples, cfg.mc_seed)
         if needs_truth:
             return scene
         if self.lidar and profile is not None:

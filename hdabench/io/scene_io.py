@@ -271,9 +271,10 @@ def _read_frames(scene_dir: Path, meta: dict[str, Any]) -> tuple[DescentFrame, .
     bits = int(fm["bits"])
     model = _read_model(scene_dir, meta, "frames")
     times = fm.get("times_s")
-    if times is not None and (not isinstance(times, list) or len(times) != len(model)):
+    ok = isinstance(times, list) and all(type(t) in (int, float) for t in times)  # bool is not a time
+    if times is not None and (not ok or len(times) != len(model)):
         raise InputError(
-            f"{scene_dir / 'scene.json'}: frames.times_s must list one time per frame ({len(model)})"
+            f"{scene_dir / 'scene.json'}: frames.times_s must list one time (s) per frame ({len(model)})"
         )
     frames = []
     for k, (im, cam) in enumerate(model):

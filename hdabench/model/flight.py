@@ -98,8 +98,12 @@ class Timeline:
                 f"(height {h:.1f} m, descent rate {v:.2f} m/s)"
             )
         term = 2.0 * h / v
-        if commit_altitude_m >= h:
-            commit = times_s[-1]
+        if commit_altitude_m >= heights_m[0]:
+            commit = times_s[0]
+        elif commit_altitude_m >= h:  # passed during the glide: where the frames' heights cross it
+            k = next(i for i, hi in enumerate(heights_m) if hi <= commit_altitude_m)
+            h0, h1 = heights_m[k - 1], heights_m[k]
+            commit = times_s[k - 1] + (h0 - commit_altitude_m) / (h0 - h1) * (times_s[k] - times_s[k - 1])
         else:  # h - v tau + (v^2 / 4h) tau^2 = commit altitude, the earlier root
             b = v * v / (2.0 * h)
             tau = (v - math.sqrt(max(0.0, v * v - 2.0 * b * (h - commit_altitude_m)))) / b
@@ -134,7 +138,8 @@ class LandingContext:
     current target pixel; ``dv_spent_m_s``: ΔV already spent on diverts; ``divert``: the
     lander's divert model; ``gsd_m``: the grid's pixel size; ``flight_factor``: a call's latency
     is its cost times this; ``state``: what the method returned as ``Detection.state`` at its
-    last decision that was on time (None at the first)."""
+    last decision that was on time (None at the first; a method keeps per-flight memory here,
+    not on ``self``, so that a dropped answer's memory is dropped with it)."""
 
     index: int
     time_s: float
@@ -149,11 +154,13 @@ class LandingContext:
     gsd_m: float
     flight_factor: float = 1.0
     state: Any = None
+    mc_samples: int = 4096  # the touchdown estimator's draws and seed (landing-v1's), for a method
+    mc_seed: int = 0  # that wants the scoring estimator itself (the oracle)
 
     def feasible(self, rows: Any, cols: Any, latency_s: float = 0.0) -> NDArray[np.bool_]:
         """Which pixels (integer ``rows``, ``cols``, broadcast) the harness would accept as the new
         target if the answer takes effect ``latency_s`` s from now (before the deadline)."""
-        ttg = self.time_to_go_s - latency_s
+        ttg = self.time_to_go_s - latency_s  # the harness computes it the same way (fly.py)
         return feasible_targets(
             rows, cols, self.aim, self.target, self.dv_spent_m_s, self.divert, ttg, self.gsd_m
         )

@@ -80,7 +80,8 @@ class DescentFrame:
         if not 1 <= int(self.bits) <= 16:
             raise InputError(f"DescentFrame.bits must be 1..16, got {self.bits}")
         if self.time_s is not None:
-            if isinstance(self.time_s, bool) or not math.isfinite(float(self.time_s)) or self.time_s < 0:
+            number = isinstance(self.time_s, int | float) and not isinstance(self.time_s, bool)
+            if not number or not math.isfinite(float(self.time_s)) or self.time_s < 0:
                 raise InputError(f"DescentFrame.time_s must be finite seconds >= 0, got {self.time_s!r}")
             object.__setattr__(self, "time_s", float(self.time_s))
         _frozen_array(self, "image", self.image, np.float32, 2)

@@ -81,6 +81,8 @@ def p_safe_at_pixels(
     from scipy.signal import fftconvolve
 
     _check(gsd_m, sigma_m)
+    if n < 1:
+        raise InputError(f"number of Monte-Carlo samples must be >= 1, got {n}")
     rng = np.random.default_rng(seed)
     off = np.rint(rng.normal(0.0, sigma_m / gsd_m, size=(n, 2))).astype(np.int64)
     lo = off.min(axis=0)

@@ -53,6 +53,8 @@ class FlightJob(MethodJob):
     setup: FlightSetup
     flight_factor: float
     cost: str
+    mc_samples: int = 4096
+    mc_seed: int = 0
 
     def run_with(self, method: Any) -> FlightLog:
         """Fly the descent with ``method`` (module docstring)."""
@@ -65,9 +67,11 @@ class FlightJob(MethodJob):
         last_det: Detection | None = None
         for k, fi in enumerate(s.decisions):
             now = tl.frame_times_s[fi]
-            deadline = tl.frame_times_s[s.decisions[k + 1]] if k + 1 < len(s.decisions) else tl.commit_s
+            nxt = tl.frame_times_s[s.decisions[k + 1]] if k + 1 < len(s.decisions) else tl.commit_s
+            deadline = min(nxt, tl.commit_s)
             ctx = LandingContext(k, now, tl.time_to_go(now), deadline, tl.height_at(now), s.aim, s.aim_xyz_m,
-                                 target, spent, s.divert, gsd, self.flight_factor, state)  # fmt: skip
+                                 target, spent, s.divert, gsd, self.flight_factor, state, self.mc_samples,
+                                 self.mc_seed)  # fmt: skip
             inp = dataclasses.replace(base, frames=self.frames[: fi + 1], image=blank, landing=ctx)
             call_in: Scene | SceneInput = (
                 dataclasses.replace(self.scene, input=inp) if isinstance(self.scene, Scene) else inp
@@ -79,16 +83,32 @@ class FlightJob(MethodJob):
                 det = validate_detection(raw, shape)
             except MethodOutputError as err:
                 raise MethodOutputError(f"decision {k} (frame {fi}): {err}") from None
-            last_det = det
             cost = wall if self.cost == "wall" else declared_cost(method, inp)
             latency = cost * self.flight_factor
             ready = now + latency
             rec = _decide(k, fi, now, wall, cost, latency, ready, deadline, target, spent, det, s, gsd, tl)
-            if rec.outcome != "late":
-                state = det.state
+            if rec.outcome != "late":  # the vehicle got this answer: its map, and the method's memory
+                state, last_det = det.state, det
+            elif last_det is None and k == len(s.decisions) - 1:
+                last_det = det  # no answer was on time: the last map is the last one computed
             target, spent = rec.target_after, spent + rec.dv_m_s
             records.append(rec)
-        return FlightLog(tuple(records), s.aim, target, last_det, s.to_dict())
+        shown = (
+            dataclasses.replace(last_det, state=None) if last_det is not None else None
+        )  # state stays here
+        return FlightLog(tuple(records), s.aim, target, shown, s.to_dict())
+
+
+@dataclass(frozen=True)
+class UnflownJob(MethodJob):
+    """A scene the track cannot fly (no height at the aim point, a last frame that does not
+    descend): it fails with the reason, and the run goes on."""
+
+    reason: str
+
+    def run_with(self, method: Any) -> FlightLog:
+        """Fail the scene with the reason; the method is not called."""
+        raise InputError(self.reason)
 
 
 def _decide(
@@ -104,7 +124,7 @@ def _decide(
 
     if ready > deadline:
         return record("late", target, 0.0, float("nan"))
-    ttg = tl.time_to_go(ready)
+    ttg = tl.time_to_go(now) - latency  # as LandingContext.feasible computes it, to the last bit
     height = tl.height_at(ready)
     for row, col, _ in sites:
         px = (round(row), round(col))

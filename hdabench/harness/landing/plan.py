@@ -63,7 +63,12 @@ def check_times(suite: Any, ids: list[str]) -> None:
         fm = meta.get("frames") or {}
         prov = meta.get("provenance") or {}
         made = _generator_times(prov.get("generator"), prov.get("params") or {}, int(fm.get("count") or 0))
-        if not fm.get("times_s") and made is None:
+        own = fm.get("times_s")
+        if own is not None and not all(isinstance(t, int | float) and not isinstance(t, bool) for t in own):
+            raise InputError(
+                f"{suite.scene_dir(sid)}/scene.json: frames.times_s must hold numbers of seconds"
+            )
+        if not own and made is None:
             raise InputError(_NO_TIMES.format(sid))
 
 
@@ -91,6 +96,7 @@ class FlightSetup:
     aim_xyz_m: tuple[float, float, float]
     decisions: tuple[int, ...]  # frame index of each decision point
     divert: DivertModel
+    gsd_m: float = 0.1
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data, for the run's flight record."""
@@ -100,6 +106,7 @@ class FlightSetup:
             "frame_times_s": list(t.frame_times_s), "frame_heights_m": list(t.frame_heights_m),
             "commit_s": t.commit_s, "touchdown_s": t.touchdown_s,
             "divert_accel_m_s2": self.divert.accel_m_s2, "divert_dv_m_s": self.divert.budget_m_s,
+            "gsd_m": self.gsd_m,
         }  # fmt: skip
 
 
@@ -127,9 +134,8 @@ def flight_setup(scene: Scene, every: int, commit_altitude_m: float) -> FlightSe
     poses = scene.true_poses or scene.frames
     heights = tuple(float(-(p.R.T @ p.t)[2]) - z for p in poses)
     timeline = Timeline.of(times, heights, commit_altitude_m)
-    return FlightSetup(
-        timeline, aim, (x, y, z), decision_frames(len(times), every), divert_model(get_lander(scene.lander))
-    )
+    divert = divert_model(get_lander(scene.lander))
+    return FlightSetup(timeline, aim, (x, y, z), decision_frames(len(times), every), divert, scene.gsd_m)
 
 
 def nan_image(shape: tuple[int, int]) -> np.ndarray:
@@ -153,9 +159,15 @@ def check_flight(
     check_config(cfg)
     check_times(suite, ids)
     divert_model(get_lander(str(suite.meta.get("lander") or "nova-c")))
-    if cfg.cost == "declared" and getattr(lm.method, "decision_cost_s", None) is None:
+    cost = getattr(lm.method, "decision_cost_s", None)
+    if cfg.cost == "declared" and cost is None:
         raise InputError(
             f"method {lm.name} declares no decision_cost_s (seconds per decision on the reference CPU), "
             "which the landing track's default cost needs; declare one, or fly with --cost wall"
+        )
+    bad = isinstance(cost, bool) or not (callable(cost) or isinstance(cost, int | float))
+    if cost is not None and (bad or (not callable(cost) and not (math.isfinite(cost) and cost >= 0))):
+        raise InputError(
+            f"method {lm.name}: decision_cost_s must be seconds >= 0 (or a function), got {cost!r}"
         )
     return cfg
