@@ -242,3 +242,14 @@ def test_the_cli_flies_a_descent_as_a_user_would(
     assert main(["eval", "nominal", "--suite", str(descent), "--track", "2d", "--cost", "wall", "--quiet",
                  "--out", str(tmp_path / "r")]) == 2  # fmt: skip
     assert "--track landing" in capsys.readouterr().err
+
+
+def test_posada_landing_options_are_checked_and_recorded_only_when_set() -> None:
+    from hdabench.baselines.posada import Posada
+
+    assert "landing_sites" not in Posada().params
+    keep = Posada(landing_sites="keep-safe")
+    assert keep.params["landing_sites"] == "keep-safe" and keep.decision_cost_s == Posada.decision_cost_s
+    assert Posada(landing_sites="dispersion").decision_cost_s == 2 * Posada.decision_cost_s
+    with pytest.raises(InputError, match="landing_sites"):
+        Posada(landing_sites="nearest")

@@ -37,7 +37,8 @@ VERSION_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 # how the landing track's decisions pick sites: posada's own candidates (the thesis' ranking), or
 # the reachable centres of highest dispersion-integrated free space (baselines/probability_sites.py)
-LANDING_SITES = ("pipeline", "dispersion")
+# (keep-safe: pipeline's, but a current target that the new map calls safe stays)
+LANDING_SITES = ("pipeline", "dispersion", "keep-safe")
 # parameters added in version 6 that versions 3-5 did not have (nor record), with no effect
 # while the dark-region rule is off
 LATER_FIELDS = ("dark_region_frac", "dark_region_px")
@@ -224,6 +225,7 @@ class Posada:
                 self.params.pop(name)
         if self.landing_sites != LANDING_SITES[0]:  # the default records what runs always recorded
             self.params["landing_sites"] = self.landing_sites
+        if self.landing_sites == "dispersion":
             self.decision_cost_s = 2 * type(self).decision_cost_s
 
     def __call__(self, scene: SceneInput) -> Detection:
@@ -244,7 +246,10 @@ class Posada:
         reach = ctx.feasible_mask(scene.shape, self.decision_cost_s * ctx.flight_factor)
         res = run_pipeline(image, scene.gsd_m, scene.lander, self.config, site_mask=reach & seen)
         safety = np.where(seen, res.safety, 0.0).astype(np.float32)
-        if self.landing_sites == "pipeline":
+        if self.landing_sites == "keep-safe" and safety[ctx.target] >= 0.5:
+            r, c = ctx.target
+            return Detection(safety=safety, sites=(Site(float(r), float(c), 1.0), *res.sites[:4]))
+        if self.landing_sites in ("pipeline", "keep-safe"):
             return Detection(safety=safety, sites=res.sites)
         lander = get_lander(scene.lander)
         ok = reach & seen & inside_footprint(scene.shape, lander, scene.gsd_m)
