@@ -6,7 +6,7 @@ under the lander's dispersion, at least 3 sigma apart.
 
 On the ``landing`` track, at each decision point it takes the feasible target
 (:meth:`~hdabench.model.flight.LandingContext.feasible`) of highest P(safe landing) by the very
-fixed-seed estimator that scores the touchdown (:func:`~hdabench.truth.dispersion.p_safe_at_pixels`),
+fixed-seed estimator that scores the touchdown (:func:`~hdabench.truth.touchdown.p_safe_at_pixels`),
 keeping its current target on a tie; so with no latency no method lands better on any scene
 (docs/methods.md). ``delay_s`` declares a fixed cost per decision (seconds on the reference CPU):
 the slow oracle of the track's tests.
@@ -22,7 +22,8 @@ from hdabench.methods.contract import Detection, Site
 from hdabench.methods.sites import best_score_sites
 from hdabench.model.landers import get_lander
 from hdabench.model.scene import Scene
-from hdabench.truth.dispersion import p_safe_at_pixels, p_safe_map
+from hdabench.truth.dispersion import p_safe_map
+from hdabench.truth.touchdown import p_safe_at_pixels
 from hdabench.util.errors import InputError
 
 

@@ -28,6 +28,7 @@ recall with no safe centre) are left out of that mean.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
@@ -138,8 +139,13 @@ def score_scene(
 
 def aggregate(rows: list[dict[str, float]]) -> dict[str, float]:
     """Suite figures: the mean of each metric over scenes (NaN-skipping)."""
+    return scene_means(rows, METRIC_NAMES)
+
+
+def scene_means(rows: list[dict[str, Any]], names: tuple[str, ...]) -> dict[str, float]:
+    """The mean over scenes of each metric in ``names``, NaN left out (NaN where none has one)."""
     out = {}
-    for name in METRIC_NAMES:
+    for name in names:
         vals = np.array([r[name] for r in rows], dtype=np.float64)
         out[name] = float(np.nanmean(vals)) if np.isfinite(vals).any() else float("nan")
     return out

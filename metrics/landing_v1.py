@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from hdabench.metrics.hda_v1 import MetricDef
+from hdabench.metrics.hda_v1 import MetricDef, scene_means
 from hdabench.model.flight import FlightLog
 from hdabench.model.landers import LanderProfile
 from hdabench.model.scene import TruthLayers
@@ -110,11 +110,7 @@ def touchdowns(target: tuple[int, int], gsd_m: float, sigma_m: float, cfg: Landi
 
 def aggregate(rows: list[dict[str, Any]]) -> dict[str, float]:
     """Suite figures: the mean of each metric over scenes (NaN-skipping)."""
-    out = {}
-    for name in METRIC_NAMES:
-        vals = np.array([r.get(name, NAN) for r in rows], dtype=np.float64)
-        out[name] = float(np.nanmean(vals)) if np.isfinite(vals).any() else NAN
-    return out
+    return scene_means(rows, METRIC_NAMES)
 
 
 def check_config(cfg: LandingConfig) -> None:

@@ -22,7 +22,8 @@ from hdabench.metrics.landing_v1 import LandingConfig
 from hdabench.model.flight import DivertModel, Timeline, feasible_targets
 from hdabench.model.landers import get_lander
 from hdabench.render.trajectory import GlideApproach
-from hdabench.truth.dispersion import p_safe_at, p_safe_at_pixels, p_safe_map
+from hdabench.truth.dispersion import p_safe_at, p_safe_map
+from hdabench.truth.touchdown import p_safe_at_pixels
 from hdabench.util.errors import InputError
 
 FAST = LandingConfig(commit_altitude_m=10.0, flight_factor=1.0)
@@ -146,7 +147,9 @@ def test_bad_settings_and_undeclared_costs_are_refused(descent: Path, tmp_path: 
         evaluate("nominal", str(descent), "all", 1, tmp_path / "r", track="landing",
                  landing=replace(FAST, flight_factor=-1.0))  # fmt: skip
     t = _run(descent, tmp_path / "w", f"{m}:method", replace(FAST, cost="wall"))
-    assert (t["dropped_decisions"] >= 0).all()
+    assert (t["dropped_decisions"] == 0).all()  # a call of microseconds, at 1x, is never late
+    for fl in _flights(tmp_path / "w").values():
+        assert all(d["cost_s"] == d["wall_s"] > 0 for d in fl["decisions"])  # the wall time is the cost
 
 
 def test_a_lander_without_a_divert_model_is_refused() -> None:
